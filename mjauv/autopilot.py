@@ -1,0 +1,103 @@
+"""Low-level autopilots of the under-actuated REMUS: depth and heading on the fins.
+
+PID laws in Prestero's sign convention (NED depth z, Fossen Euler angles, FRD rates):
+a positive stern plane pitches the nose down, a positive rudder turns to port.  They work
+on numpy arrays, so one call serves a whole fleet.  Run at a fixed control period ``dt``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mjauv.frames import wrap as wrap_angle
+
+FIN_LIMIT = np.radians(13.6)
+
+
+
+
+@dataclass
+class DepthAutopilot:
+    """Depth -> pitch -> stern plane.  Gains: rad per m, rad per rad, rad per rad/s."""
+    k_depth: float = 0.25       # pitch command per m of depth error (rad/m)
+    ki_depth: float = 0.02      # integral of depth error (rad/(m s))
+    pitch_max: float = np.radians(20.0)
+    k_pitch: float = 1.2        # stern plane per rad of pitch error
+    k_pitch_rate: float = 0.8   # stern plane per rad/s of pitch rate (damping)
+    _integral: np.ndarray | float = 0.0
+
+    def reset(self):
+        self._integral = 0.0
+
+    def __call__(self, depth_cmd, depth, pitch, pitch_rate, dt):
+        """Stern-plane angle (rad) from depth (m, positive down), pitch (rad), q (rad/s)."""
+        e = np.asarray(depth_cmd) - np.asarray(depth)      # > 0: must go deeper
+        limit = self.pitch_max / max(self.ki_depth, 1e-9)    # anti-windup
+        self._integral = np.clip(self._integral + e * dt, -limit, limit)
+        pitch_cmd = -np.clip(self.k_depth * e + self.ki_depth * self._integral,
+                             -self.pitch_max, self.pitch_max)  # nose down to dive
+        ds = (self.k_pitch * (np.asarray(pitch) - pitch_cmd)
+              + self.k_pitch_rate * np.asarray(pitch_rate))
+        return np.clip(ds, -FIN_LIMIT, FIN_LIMIT)
+
+
+@dataclass
+class HeadingAutopilot:
+    """Heading -> rudder.  psi is the compass heading (NED yaw, rad), r the yaw rate."""
+    k_heading: float = 1.0
+    ki_heading: float = 0.05
+    k_yaw_rate: float = 1.5
+    _integral: np.ndarray | float = 0.0
+
+    def reset(self):
+        self._integral = 0.0
+
+    def __call__(self, heading_cmd, heading, yaw_rate, dt):
+        """Rudder angle (rad); positive rudder turns to port (reduces heading)."""
+        e = wrap_angle(np.asarray(heading_cmd) - np.asarray(heading))  # > 0: turn starboard
+        self._integral = np.clip(self._integral + e * dt, -1.0, 1.0)
+        dr = (-(self.k_heading * e + self.ki_heading * self._integral)
+              + self.k_yaw_rate * np.asarray(yaw_rate))
+        return np.clip(dr, -FIN_LIMIT, FIN_LIMIT)
+
+
+@dataclass
+class StationKeeper:
+    """Position and attitude hold for the fully actuated hull: a body wrench (FLU, about
+    the CB) from PID on the position error in body axes and a geometric attitude error
+    (pitch and yaw; roll is passive).  Gains: N/m, N/(m/s), N/(m s); N m/rad, N m s/rad.
+    """
+    kp: tuple = (8.0, 16.0, 16.0)
+    kd: tuple = (30.0, 60.0, 60.0)
+    ki: tuple = (2.5, 2.0, 2.0)
+    kp_attitude: float = 8.0
+    kd_attitude: float = 16.0
+    ki_attitude: float = 2.0
+    integral_limit: float = 20.0   # N (or N m), per axis
+    _integral: np.ndarray | None = None
+    _integral_attitude: np.ndarray | None = None
+
+    def reset(self):
+        self._integral = self._integral_attitude = None
+
+    def __call__(self, target_enu, target_R, position_enu, R, velocity_flu, omega_flu, dt):
+        """Wrench (6,) FLU about CB.  R, target_R: body FLU -> world ENU rotations."""
+        R, target_R = np.asarray(R), np.asarray(target_R)
+        e = R.T @ (np.asarray(target_enu) - np.asarray(position_enu))   # body axes
+        if self._integral is None:
+            self._integral = np.zeros(3)
+            self._integral_attitude = np.zeros(3)
+        ki = np.asarray(self.ki)
+        limit = self.integral_limit / np.maximum(ki, 1e-9)  # anti-windup, per axis
+        self._integral = np.clip(self._integral + e * dt, -limit, limit)
+        force = np.asarray(self.kp) * e - np.asarray(self.kd) * np.asarray(velocity_flu) \
+            + ki * self._integral
+        E = target_R.T @ R - R.T @ target_R                   # 2 * skew(e_R)
+        e_R = 0.5 * np.array([E[2, 1], E[0, 2], E[1, 0]])
+        lim = self.integral_limit / max(self.ki_attitude, 1e-9)
+        self._integral_attitude = np.clip(self._integral_attitude + e_R * dt, -lim, lim)
+        torque = -self.kp_attitude * e_R - self.kd_attitude * np.asarray(omega_flu) \
+            - self.ki_attitude * self._integral_attitude
+        torque[0] = 0.0
+        return np.concatenate([force, torque])

@@ -1,0 +1,128 @@
+"""The ``mjauv`` command line.
+
+Exit codes: 0 success, 1 a run failed (diverged), 2 bad input (one line on stderr).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+
+from mjauv.errors import MjauvError
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports bad flags as one line and exit code 2."""
+
+    def error(self, message):
+        sys.stderr.write(f"mjauv: error: {message}\n")
+        sys.exit(2)
+
+
+def _maneuver_parser(sub):
+    p = sub.add_parser("maneuver", help="standard maneuvers of one hull")
+    p.add_argument("kind", choices=["speed-trial", "turning-circle", "zigzag", "pitch-step"])
+    p.add_argument("--rpm", type=float, default=1500.0, help="propeller speed (rev/min)")
+    p.add_argument("--rudder-deg", type=float, default=None,
+                   help="rudder angle, Prestero's sign: + turns to port (turning circle "
+                        "default 8, zigzag default 10)")
+    p.add_argument("--heading-deg", type=float, default=10.0,
+                   help="zigzag: heading change that reverses the rudder (deg)")
+    p.add_argument("--stern-plane-deg", type=float, default=-4.0,
+                   help="pitch-step: stern-plane step from the trim (deg, + nose down)")
+    p.add_argument("--duration", type=float, default=None,
+                   help="test duration after the approach (s)")
+    p.add_argument("--approach", type=float, default=60.0,
+                   help="seconds of trimmed cruise with autopilots before the test (0: none)")
+    p.add_argument("--initial-speed", type=float, default=None,
+                   help="speed at the start (m/s); default 1.51 m/s per 1500 rpm, 0 from rest")
+    p.add_argument("--current-speed", type=float, default=0.0, help="constant current (m/s)")
+    p.add_argument("--current-direction-deg", type=float, default=0.0,
+                   help="compass direction the current flows towards (deg from north)")
+    p.add_argument("--variant", default="remus100", help="remus100 or remus100_hover")
+    p.add_argument("--coefficients", default="adjusted", help="adjusted or table42")
+    p.add_argument("--fin-model", default="surfaces", help="surfaces or lumped")
+    p.add_argument("--depth", type=float, default=5.0, help="depth held by the autopilot (m)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--csv", metavar="FILE", help="write the time series as CSV")
+    p.add_argument("--rrd", metavar="FILE", help="write a Rerun recording")
+
+
+def _run_maneuver(args) -> int:
+    from mjauv import maneuvers, recording
+
+    for name in ("rpm", "duration", "approach", "initial_speed", "current_speed", "depth"):
+        value = getattr(args, name)
+        if value is not None and (not math.isfinite(value) or (name != "rpm" and value < 0)):
+            raise MjauvError(f"--{name.replace('_', '-')} must be a finite number"
+                             + ("" if name == "rpm" else " >= 0") + f", got {value}")
+    common = dict(rpm=args.rpm, approach=args.approach, initial_speed=args.initial_speed,
+                  current_speed=args.current_speed,
+                  current_direction=math.radians(args.current_direction_deg),
+                  variant=args.variant, coefficient_set=args.coefficients,
+                  fin_model=args.fin_model, depth=args.depth)
+    if args.duration is not None:
+        common["duration"] = args.duration
+    kind = args.kind
+    if kind == "turning-circle":
+        result = maneuvers.turning_circle(
+            rudder=math.radians(8.0 if args.rudder_deg is None else args.rudder_deg), **common)
+    elif kind == "zigzag":
+        result = maneuvers.zigzag(
+            rudder=math.radians(10.0 if args.rudder_deg is None else args.rudder_deg),
+            heading_change=math.radians(args.heading_deg), **common)
+    elif kind == "pitch-step":
+        result = maneuvers.pitch_step(step=math.radians(args.stern_plane_deg), **common)
+    else:
+        result = maneuvers.speed_trial(**common)
+
+    if args.csv:
+        _write_csv(args.csv, result.series)
+    if args.rrd:
+        recording.write_maneuver(result, args.rrd)
+    if args.json:
+        print(json.dumps({"maneuver": result.name, "metrics": result.metrics,
+                          "settings": {k: v for k, v in vars(args).items()
+                                       if k not in ("command", "json")}}))
+    else:
+        print(f"{result.name} ({args.variant}, {args.coefficients} coefficients, "
+              f"{args.fin_model} fins, {args.rpm:g} rpm)")
+        width = max(len(k) for k in result.metrics)
+        for k, v in result.metrics.items():
+            print(f"  {k:<{width}}  {v:.4g}" if isinstance(v, float) else f"  {k:<{width}}  {v}")
+    return 0
+
+
+def _write_csv(path, series):
+    keys = list(series)
+    tmp = path + ".part"
+    with open(tmp, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(keys)
+        for row in zip(*(series[k] for k in keys), strict=True):
+            w.writerow([f"{x:.9g}" for x in row])
+    os.replace(tmp, path)
+
+
+def main(argv=None) -> int:
+    parser = _Parser(prog="mjauv", description="MuJoCo testbed for multi-AUV formation control")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    _maneuver_parser(sub)
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "maneuver":
+            return _run_maneuver(args)
+    except MjauvError as e:
+        sys.stderr.write(f"mjauv: error: {e}\n")
+        return 2
+    except FloatingPointError as e:
+        sys.stderr.write(f"mjauv: {e}\n")
+        return 1
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
