@@ -53,10 +53,9 @@ def fleet(n, hydrodynamics=True):
             m = parent.compile()
     finally:
         mujoco.set_mju_user_warning(None)
-    # Without hydro nothing holds the hulls up (no buoyancy) and the propeller has zero
-    # gain, so bare hulls would fall out of the row; gravity off in BOTH models keeps the
-    # comparison like for like (hydro hulls then cruise at 1500 rpm, bare ones stay put).
-    m.opt.gravity[:] = 0
+    # Gravity stays on in both: the hydro hulls cruise at 1500 rpm (buoyancy, lift and fins
+    # as in service), the bare ones fall freely; with no floor and 3 m spacing neither
+    # model has contacts, so the rigid-body work per step is the same.
     return m
 
 

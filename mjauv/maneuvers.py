@@ -177,6 +177,7 @@ def turning_circle(rudder=math.radians(8.0), rpm=1500.0, duration=90.0, approach
     U = float(np.mean(np.sqrt(u * u + v * v + w * w)))
     m["steady_yaw_rate_deg_s"] = math.degrees(float(np.mean(r)))
     m["turning_diameter"] = _circle_diameter(x[steady], y[steady])
+    m["turning_radius"] = m["turning_diameter"] / 2
     m["turning_diameter_from_rate"] = 2 * U / abs(float(np.mean(r)))
     m["steady_speed"] = U
     m["speed_loss"] = 1 - U / U0
