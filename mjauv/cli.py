@@ -107,12 +107,146 @@ def _write_csv(path, series):
     os.replace(tmp, path)
 
 
+SCENARIOS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                         "scenarios")
+DEMO = os.path.join(SCENARIOS, "demo_leader_follower.toml")
+
+
+def _run_parsers(sub):
+    p = sub.add_parser("run", help="run a scenario file (default: the bundled demo)")
+    p.add_argument("file", nargs="?", default=None, help="scenario TOML")
+    p.add_argument("--out", metavar="RRD", help="Rerun recording (default: <scenario>.rrd)")
+    p.add_argument("--summary", metavar="JSON", help="write the summary JSON here")
+    p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    p.add_argument("--duration", type=float, default=None, help="override the duration (s)")
+    p.add_argument("--no-record", action="store_true", help="write no recording")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    v = sub.add_parser("validate", help="check a scenario file")
+    v.add_argument("file")
+    sub.add_parser("list", help="bundled scenarios, controllers and vehicles")
+
+
+class _Progress:
+    """A one-line progress bar on stderr, redrawn when the percentage changes."""
+
+    def __init__(self):
+        self.last = -1
+
+    def __call__(self, t, duration):
+        pct = int(100 * t / duration)
+        if pct == self.last:
+            return
+        self.last = pct
+        bar = "#" * (pct // 4)
+        sys.stderr.write(f"\r  [{bar:<25}] {pct:3d}%  t = {t:7.1f} s")
+        sys.stderr.flush()
+
+
+def _run_scenario(args) -> int:
+    from mjauv import recording
+    from mjauv.scenario import load_scenario
+    from mjauv.simulation import Simulation
+
+    path = args.file or DEMO
+    scenario = load_scenario(path)
+    if args.duration is not None:
+        if not (math.isfinite(args.duration) and args.duration > 0):
+            raise MjauvError(f"--duration must be a number > 0, got {args.duration}")
+        import dataclasses
+        scenario = dataclasses.replace(scenario, simulation=dataclasses.replace(
+            scenario.simulation, duration=args.duration))
+    sim = Simulation(scenario, seed=args.seed)
+    show = not args.quiet and sys.stderr.isatty()
+    progress = _Progress()
+    import time as _time
+    wall = _time.perf_counter()
+    while sim.step_control():
+        if show:
+            progress(sim.time, scenario.simulation.duration)
+    result = sim.result(_time.perf_counter() - wall)
+    if show:
+        sys.stderr.write("\n")
+    if not args.no_record:
+        out = args.out or os.path.splitext(os.path.basename(path))[0] + ".rrd"
+        recording.write_run(result, scenario, out)
+    if args.summary:
+        tmp = args.summary + ".part"
+        with open(tmp, "w") as f:
+            json.dump(result.summary, f, indent=2, default=_json_default)
+        os.replace(tmp, args.summary)
+    _print_summary(result)
+    return 0 if result.passed else 1
+
+
+def _json_default(x):
+    import numpy as np
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    return str(x)
+
+
+def _print_summary(result):
+    s = result.summary
+    print(f"{s['scenario']}: {s['duration']:.1f} s simulated in {s['wall_time_s']:.2f} s "
+          f"({s['real_time_factor']:.0f}x real time), seed {s['seed']}")
+    m = s["metrics"]
+    keys = [k for k in ("formation_error_final", "formation_error_max", "settling_time",
+                        "formation_error_max_after_settling", "tracking_error_final",
+                        "min_separation", "collisions") if k in m]
+    for k in keys:
+        v = m[k]
+        print(f"  {k:<36} {v:10.3f}" if isinstance(v, float) else f"  {k:<36} {v:>10}")
+    ch = s["channel"]
+    print(f"  {'broadcasts; link deliveries / drops':<36} {ch['sent']}; {ch['delivered']} / "
+          f"{sum(ch['dropped'].values())}")
+    if s["expectations"]:
+        print("  expectations:")
+        for k, e in s["expectations"].items():
+            mark = "ok  " if e["passed"] else "FAIL"
+            print(f"    {mark} {k:<32} {e['value']!s:>12} (threshold {e['threshold']})")
+    for ev in s["events"]:
+        print(f"  event t = {ev['t']:.2f} s: {ev['event']}")
+    print("passed" if result.passed else "FAILED")
+
+
+def _validate(args) -> int:
+    from mjauv.scenario import load_scenario
+    sc = load_scenario(args.file)
+    print(f"{args.file}: ok ({len(sc.vehicles)} vehicles, controller {sc.controller.name}, "
+          f"{sc.simulation.duration:g} s)")
+    return 0
+
+
+def _list(args) -> int:
+    from mjauv import controllers, vehicles
+    print("scenarios:")
+    for f in sorted(os.listdir(SCENARIOS)) if os.path.isdir(SCENARIOS) else []:
+        if f.endswith(".toml"):
+            print(f"  {os.path.join('scenarios', f)}")
+    print("controllers:")
+    for c in controllers.available():
+        print(f"  {c}")
+    print("vehicles:")
+    for v in vehicles.VARIANTS:
+        print(f"  {v}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = _Parser(prog="mjauv", description="MuJoCo testbed for multi-AUV formation control")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    _run_parsers(sub)
     _maneuver_parser(sub)
     args = parser.parse_args(argv)
     try:
+        if args.command == "run":
+            return _run_scenario(args)
+        if args.command == "validate":
+            return _validate(args)
+        if args.command == "list":
+            return _list(args)
         if args.command == "maneuver":
             return _run_maneuver(args)
     except MjauvError as e:

@@ -60,3 +60,81 @@ def write_maneuver(result, path: str) -> None:
                 send_scalars(rec, f"series/{key}", t, s[key])
         text = "\n".join(f"{k}: {v}" for k, v in result.metrics.items())
         rec.log("metrics", rr.TextDocument(text), static=True)
+
+
+def write_run(result, scenario, path: str) -> None:
+    """A scenario run: hull meshes with poses and trails, the leader reference, acoustic
+    links over time, current arrows, every error and actuator as a time series, events
+    as a text log, and a blueprint (3D view beside error and actuator plots)."""
+    import rerun.blueprint as rrb
+
+    from mjauv import vehicles
+    from mjauv.simulation import COMMANDS
+
+    s = result.series
+    t = s["t"]
+    times = [rr.TimeColumn("time", duration=t)]
+    names = [v.name for v in scenario.vehicles]
+    hull_mesh = str(vehicles.vehicle_dir() / "meshes" / "hull.stl")
+    with recording(path, "mjauv") as rec:
+        rec.send_blueprint(rrb.Blueprint(rrb.Horizontal(
+            rrb.Spatial3DView(origin="/world", name="fleet"),
+            rrb.Vertical(rrb.TimeSeriesView(origin="/errors", name="errors"),
+                         rrb.TimeSeriesView(origin="/actuators", name="actuators")),
+            column_shares=[3, 2])))
+        if scenario.environment.seabed_depth is not None:
+            z = -scenario.environment.seabed_depth
+            lo, hi = s["position"][..., :2].min(axis=(0, 1)) - 20, s["position"][..., :2].max(
+                axis=(0, 1)) + 20
+            rec.log("world/seabed", rr.Boxes3D(centers=[[(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2,
+                                                         z - 0.05]],
+                                               sizes=[[hi[0] - lo[0], hi[1] - lo[1], 0.1]],
+                                               colors=[[120, 110, 90, 80]]), static=True)
+        for i, name in enumerate(names):
+            base = f"world/{name}"
+            rec.log(f"{base}/hull", rr.Asset3D(path=hull_mesh), static=True)
+            q = s["quaternion"][:, i]                    # w x y z -> x y z w
+            rec.send_columns(base, indexes=times, columns=rr.Transform3D.columns(
+                translation=s["position"][:, i], quaternion=q[:, [1, 2, 3, 0]]))
+            rec.log(f"world/trails/{name}", rr.LineStrips3D([s["position"][:, i]]), static=True)
+            for j, a in enumerate(COMMANDS):
+                if np.any(s["commands"][:, i, j]) or np.any(s["actual"][:, i, j]):
+                    send_scalars(rec, f"actuators/{name}/{a}/command", t, s["commands"][:, i, j])
+                    send_scalars(rec, f"actuators/{name}/{a}/actual", t, s["actual"][:, i, j])
+        if np.all(np.isfinite(s["reference"])):
+            rec.log("world/reference/path", rr.LineStrips3D([s["reference"]],
+                                                            colors=[[60, 200, 60]]), static=True)
+            rec.send_columns("world/reference/point", indexes=times,
+                             columns=rr.Points3D.columns(positions=s["reference"]))
+        # acoustic links: the pairs that delivered in each control period
+        pos = s["position"]
+        strips, lengths = [], []
+        for k in range(len(t)):
+            a, b = np.nonzero(s["links"][k])
+            ok = (a < len(names)) & (b < len(names))
+            strips += [np.stack([pos[k, i], pos[k, j]]) for i, j in zip(a[ok], b[ok],
+                                                                         strict=True)]
+            lengths.append(int(ok.sum()))
+        if strips:
+            rec.send_columns("world/links", indexes=times,
+                             columns=rr.LineStrips3D.columns(strips=strips).partition(lengths))
+        rec.send_columns("world/current", indexes=times, columns=rr.Arrows3D.columns(
+            origins=pos.reshape(-1, 3), vectors=(s["current"] * 10.0).reshape(-1, 3)
+        ).partition([len(names)] * len(t)))
+        for key in ("formation_error", "tracking_error"):
+            if key in s:
+                send_scalars(rec, f"errors/{key}", t, s[key])
+        if "follower_errors" in s:
+            followers = [v.name for v in scenario.vehicles if v.role == "follower"]
+            for j, name in enumerate(followers):
+                send_scalars(rec, f"errors/followers/{name}", t, s["follower_errors"][:, j])
+        for key in s:
+            if key.startswith("controller/"):
+                for i, name in enumerate(names):
+                    if np.any(np.isfinite(s[key][:, i])):
+                        send_scalars(rec, f"controller/{name}/{key.split('/', 1)[1]}", t,
+                                     s[key][:, i])
+        if result.events:
+            et = np.array([e[0] for e in result.events])
+            rec.send_columns("events", indexes=[rr.TimeColumn("time", duration=et)],
+                             columns=rr.TextLog.columns(text=[e[1] for e in result.events]))

@@ -1,0 +1,121 @@
+"""Controllers: the one small interface and the registry scenarios name them by.
+
+A controller is a class with one instance per vehicle.  At every control period the
+simulation calls ``controller(observation, inbox)`` with the vehicle's sensor-based
+``Observation`` and the messages the acoustic channel delivered to it (time-stamped), and
+applies the returned ``Command``.  Before that, for every message type due, it calls
+``controller.broadcast(kind, observation)`` for the payload to send.  Controllers never
+read MuJoCo state; one that declares ``ground_truth = True`` gets ``observation.truth``
+(and the run's summary records it).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mjauv.errors import MjauvError
+
+
+@dataclass
+class Observation:
+    """What one vehicle knows at time ``t`` (s).  World ENU, body FLU, SI units.
+
+    Sensors (noise and rates from the scenario): ``position`` (acoustic fix, m),
+    ``depth`` (m, positive down), ``quaternion`` (IMU attitude, body FLU -> world ENU,
+    w x y z), ``rpy_ned`` (the same as Fossen roll, pitch, compass heading, rad),
+    ``angular_velocity`` (gyro, body FLU, rad/s), ``acceleration`` (accelerometer, specific
+    force, body FLU, m/s^2), ``velocity_water`` and ``velocity_ground`` (DVL water- and
+    bottom-track, body FLU, m/s; bottom-track is None out of bottom-lock range),
+    ``actuators`` (actual rpm, fin angles, tunnel thrusts).  ``reference``: for the leader
+    vehicle, the leader reference at t (dict with position, velocity, yaw).
+    """
+    t: float
+    name: str
+    index: int
+    role: str
+    position: np.ndarray
+    depth: float
+    quaternion: np.ndarray
+    rpy_ned: np.ndarray
+    angular_velocity: np.ndarray
+    acceleration: np.ndarray
+    velocity_water: np.ndarray
+    velocity_ground: np.ndarray | None
+    actuators: dict
+    offset: np.ndarray
+    reference: dict | None = None
+    truth: dict | None = None
+
+
+@dataclass
+class Command:
+    """Actuator commands (Prestero's fin signs, see the vehicle README); None keeps the
+    previous value.  ``wrench``: a body wrench (FLU, about the CB, N and N m) for the
+    thrust allocator of remus100_hover, instead of rpm and tunnels."""
+    rpm: float | None = None
+    rudder: float | None = None
+    stern_plane: float | None = None
+    fins: np.ndarray | None = None
+    tunnels: np.ndarray | None = None
+    wrench: np.ndarray | None = None
+    log: dict = field(default_factory=dict)   # controller signals to record (name -> float)
+
+
+class Controller:
+    """Base class.  Subclasses set ``name``, ``default_gains`` and implement ``__call__``."""
+    name = ""
+    default_gains: dict = {}
+    ground_truth = False
+
+    def __init__(self, vehicle, gains: dict, scenario):
+        unknown = set(gains) - set(self.default_gains)
+        if unknown:
+            raise MjauvError(f"controller {self.name!r}: unknown gain(s) "
+                             f"{', '.join(sorted(unknown))}; known: "
+                             f"{', '.join(sorted(self.default_gains))}")
+        self.vehicle = vehicle
+        self.gains = {**self.default_gains, **gains}
+        self.scenario = scenario
+
+    def broadcast(self, kind: str, obs: Observation) -> dict:
+        """Payload of a message of type ``kind``: by default the vehicle's own state."""
+        R = _quat_to_mat(obs.quaternion)
+        return {"position": obs.position.copy(), "yaw": float(np.arctan2(R[1, 0], R[0, 0])),
+                "velocity": R @ obs.velocity_ground if obs.velocity_ground is not None
+                else R @ obs.velocity_water, "time": obs.t}
+
+    def __call__(self, obs: Observation, inbox: list) -> Command:
+        raise NotImplementedError
+
+
+def _quat_to_mat(q):
+    from mjauv.frames import quat_to_mat
+    return quat_to_mat(q)
+
+
+_REGISTRY: dict[str, type] = {}
+
+
+def register(cls):
+    """Class decorator: make a controller available to scenarios by its ``name``."""
+    _REGISTRY[cls.name] = cls
+    return cls
+
+
+def available() -> list[str]:
+    """Names of the registered controllers."""
+    _load_builtin()
+    return sorted(_REGISTRY)
+
+
+def get(name: str) -> type:
+    _load_builtin()
+    if name not in _REGISTRY:
+        raise MjauvError(f"unknown controller {name!r}; expected one of: "
+                         + ", ".join(sorted(_REGISTRY)))
+    return _REGISTRY[name]
+
+
+def _load_builtin():
+    from mjauv.controllers import leader_follower  # noqa: F401

@@ -1,0 +1,103 @@
+"""The demo law: leader-follower formation by line-of-sight guidance on remus100.
+
+Each vehicle follows a moving target point: the leader its reference path point, a
+follower its slot (the leader's position plus its formation offset rotated by the
+leader's yaw), dead-reckoned from the last delivered message (stamped with its send time)
+to now.  Integral line-of-sight guidance (Borhaug, Pavlov & Pettersen 2008; Fossen 2021,
+Sec. 12.5) in the target's path frame gives the heading command,
+    yaw_d = path_yaw - atan((e_cross + k_i * integral(e_cross)) / delta),
+so a steady cross current leaves no cross-track error; the speed command is the
+target's speed plus ``k_along`` times the along-track error.  Speed, heading and depth
+autopilots turn that into propeller and fin commands (mjauv.autopilot).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mjauv.autopilot import DepthAutopilot, HeadingAutopilot
+from mjauv.controllers import Command, Controller, Observation, register
+
+
+@register
+class LeaderFollowerLOS(Controller):
+    name = "leader_follower_los"
+    default_gains = {
+        "lookahead": 8.0,        # m, LOS lookahead distance delta
+        "ki_cross": 0.02,        # 1/s, integral gain of the cross-track error
+        "cross_integral_max": 4.0,   # m, anti-windup bound of ki * integral
+        "k_along": 0.05,         # speed change per metre of along-track error (1/s)
+        "speed_min": 1.3,        # m/s: below about 1.25 m/s the stern planes cannot hold depth
+        "speed_max": 1.54,       # m/s: the propeller's 1525 rpm
+        "rpm_per_speed": 993.4,  # rpm per m/s (1500 rpm at 1.51 m/s, the sea trial)
+        "k_speed": 600.0,        # rpm per m/s of speed error
+        "ki_speed": 60.0,        # rpm per m of integrated speed error
+        "leader_timeout": 10.0,  # s without a leader message before holding course
+    }
+
+    def __init__(self, vehicle, gains, scenario):
+        super().__init__(vehicle, gains, scenario)
+        self.dt = 1.0 / scenario.simulation.control_rate
+        self.depth_ap, self.heading_ap = DepthAutopilot(), HeadingAutopilot()
+        self.leader = None       # latest leader message payload
+        self.speed_integral = 0.0
+        self.cross_integral = 0.0
+
+    def _target(self, obs: Observation, inbox):
+        """Slot position, its velocity and the path yaw (ENU) for this vehicle, or None."""
+        if obs.reference is not None:                           # the leader itself
+            ref = obs.reference
+            return ref["position"], ref["velocity"], ref["yaw"]
+        for msg in inbox:                                      # in arrival order
+            if msg.kind == "state" and (self.leader is None
+                                        or msg.send_time >= self.leader["time"]):
+                if msg.sender == self.vehicle.leader_index:
+                    self.leader = msg.payload
+        if self.leader is None or obs.t - self.leader["time"] > self.gains["leader_timeout"]:
+            return None
+        age = obs.t - self.leader["time"]
+        v = np.asarray(self.leader["velocity"], float)
+        p = np.asarray(self.leader["position"], float) + v * age
+        # the formation frame turns with the leader's course, not its heading: in a cross
+        # current the hull crabs, and a slot rotated by the heading would be off by the drift
+        yaw = (math.atan2(v[1], v[0]) if np.hypot(v[0], v[1]) > 0.2
+               else float(self.leader["yaw"]))
+        c, s = math.cos(yaw), math.sin(yaw)
+        dx, dy, dz = obs.offset
+        slot = p + np.array([c * dx - s * dy, s * dx + c * dy, dz])
+        return slot, v, yaw
+
+    def __call__(self, obs: Observation, inbox) -> Command:
+        g = self.gains
+        roll, pitch, heading = obs.rpy_ned
+        w = obs.angular_velocity                       # FLU: q_frd = -w_y, r_frd = -w_z
+        target = self._target(obs, inbox)
+        u = float(obs.velocity_water[0])
+        if target is None:                             # no leader yet: hold course and depth
+            speed_cmd, yaw_cmd, depth_cmd = max(u, g["speed_min"]), None, obs.depth
+        else:
+            slot, v, path_yaw = target
+            speed_ref = float(np.linalg.norm(v[:2]))
+            c, s = math.cos(path_yaw), math.sin(path_yaw)
+            e = obs.position[:2] - slot[:2]
+            along, cross = -(c * e[0] + s * e[1]), -s * e[0] + c * e[1]   # along: slot ahead
+            lim = g["cross_integral_max"]
+            if g["ki_cross"] > 0:
+                self.cross_integral = float(np.clip(
+                    self.cross_integral + cross * self.dt, -lim / g["ki_cross"],
+                    lim / g["ki_cross"]))
+            yaw_cmd = path_yaw - math.atan2(cross + g["ki_cross"] * self.cross_integral,
+                                            g["lookahead"])
+            speed_cmd = float(np.clip(speed_ref + g["k_along"] * along,
+                                      g["speed_min"], g["speed_max"]))
+            depth_cmd = -float(slot[2])
+        e = speed_cmd - u
+        self.speed_integral = float(np.clip(self.speed_integral + e * self.dt, -5.0, 5.0))
+        rpm = (g["rpm_per_speed"] * speed_cmd + g["k_speed"] * e
+               + g["ki_speed"] * self.speed_integral)
+        heading_cmd = heading if yaw_cmd is None else math.pi / 2 - yaw_cmd
+        rudder = float(self.heading_ap(heading_cmd, heading, -w[2], self.dt))
+        stern = float(self.depth_ap(depth_cmd, obs.depth, pitch, -w[1], self.dt))
+        return Command(rpm=rpm, rudder=rudder, stern_plane=stern,
+                       log={"speed_cmd": speed_cmd, "depth_cmd": depth_cmd})

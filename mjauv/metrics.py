@@ -1,0 +1,80 @@
+"""Run metrics, vectorised over vehicles and time (arrays sampled at the control rate).
+
+Formation error of a follower: the distance from its slot, the leader's position plus
+its offset rotated by the leader reference's yaw (path frame: x along track, y to the
+left, z up).  The fleet's formation error at a time is the largest follower error.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.distance import pdist
+
+
+def slots(leader_position, path_yaw, offsets):
+    """Slot positions (K, n, 3) from leader positions (K, 3), yaws (K,), offsets (n, 3)."""
+    c, s = np.cos(path_yaw)[:, None], np.sin(path_yaw)[:, None]
+    dx, dy, dz = offsets[:, 0][None], offsets[:, 1][None], offsets[:, 2][None]
+    return np.stack([leader_position[:, None, 0] + c * dx - s * dy,
+                     leader_position[:, None, 1] + s * dx + c * dy,
+                     leader_position[:, None, 2] + dz], axis=-1)
+
+
+def settling_time(t, error, band):
+    """First time after which ``error`` stays at or below ``band``; nan if never."""
+    above = np.nonzero(error > band)[0]
+    if len(above) == 0:
+        return float(t[0])
+    if above[-1] == len(t) - 1:
+        return float("nan")
+    return float(t[above[-1] + 1])
+
+
+def min_separation(positions):
+    """Smallest distance between any two hull centres over the run (m), and when."""
+    if positions.shape[1] < 2:
+        return float("inf"), float("nan")
+    d = np.array([pdist(p).min() for p in positions])
+    k = int(np.argmin(d))
+    return float(d[k]), k
+
+
+def integral(t, x):
+    """Trapezoidal time integral along axis 0."""
+    return np.trapezoid(x, t, axis=0) if len(t) > 1 else np.zeros(np.shape(x)[1:])
+
+
+def compute(t, positions, leader_position, path_yaw, offsets, followers, commands,
+            limits, settling_band=None, final_window=5.0):
+    """All metrics of a run.
+
+    t (K,); positions (K, n, 3) true hull positions; leader_position (K, 3) (the leader
+    vehicle or the virtual reference); path_yaw (K,); offsets (n, 3); followers: index
+    array; commands (K, n, m) actuator commands; limits (m,) their magnitudes.
+    ``final`` values are the largest over the last ``final_window`` seconds.
+    """
+    out = {}
+    final = t >= t[-1] - final_window
+    if len(followers):
+        target = slots(leader_position, path_yaw, offsets[followers])
+        err = np.linalg.norm(positions[:, followers] - target, axis=-1)   # (K, f)
+        fleet = err.max(axis=1)
+        out["formation_error"] = fleet
+        out["follower_errors"] = err
+        out["formation_error_final"] = float(fleet[final].max())
+        out["formation_error_max"] = float(fleet.max())
+        out["formation_iae"] = float(integral(t, fleet))
+        band = settling_band if settling_band is not None else out["formation_error_final"]
+        ts = settling_time(t, fleet, band)
+        out["settling_time"] = ts
+        after = t >= ts if np.isfinite(ts) else np.zeros_like(t, bool)
+        out["formation_error_max_after_settling"] = (float(fleet[after].max()) if after.any()
+                                                     else float("nan"))
+        out["follower_error_final"] = err[final].max(axis=0)
+    sep, k = min_separation(positions)
+    out["min_separation"] = sep
+    out["min_separation_time"] = float(t[k]) if np.isfinite(sep) else float("nan")
+    u = commands / np.maximum(limits, 1e-12)
+    out["control_effort"] = integral(t, (u**2).sum(axis=-1))                   # (n,)
+    saturated = np.any(np.abs(u) >= 1 - 1e-9, axis=-1).astype(float)          # (K, n)
+    out["saturation_time"] = integral(t, saturated)
+    return out

@@ -1,0 +1,925 @@
+"""Scenario files: TOML in, a typed, validated, SI-unit :class:`Scenario` out.
+
+``load_scenario(path)`` reads a TOML file; ``scenario_from_dict(data)`` takes the same
+layout as nested dicts (for sweeps and tests).  Every problem raises
+:class:`~mjauv.errors.MjauvError` with one line ``"<file>: <dotted.key>: <expected>, got
+<value>"``; unknown keys anywhere are errors (with a did-you-mean).  Inside the Scenario
+everything is SI and angles are radians: keys ending in ``_deg`` in the file are converted
+and lose the suffix.  Loading is deterministic and does not mutate its input.
+
+The key-by-key reference is ``docs/scenarios.md``.
+"""
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import numbers
+import os
+import re
+import tomllib
+from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from mjauv import vehicles as _vehicles
+from mjauv.errors import MjauvError
+from mjauv.expressions import parse_time_expression
+
+__all__ = [
+    "SimulationConfig", "SensorNoise", "VehicleConfig", "LeaderConfig", "EnvironmentConfig",
+    "CommunicationConfig", "ControllerConfig", "Expectations", "Scenario",
+    "load_scenario", "scenario_from_dict",
+    "INTEGRATORS", "ROLES", "LEADER_TYPES", "DELAY_DISTRIBUTIONS", "LOSS_MODELS",
+    "FAULT_MODES", "DEFAULT_CONTROLLER", "virtual_leader_name",
+]
+
+INTEGRATORS = ("RK4", "Euler", "implicitfast")
+ROLES = ("leader", "follower")
+LEADER_TYPES = ("circle", "helix", "line", "waypoints", "lawnmower", "exosystem")
+DELAY_DISTRIBUTIONS = ("uniform", "normal", "exponential")
+LOSS_MODELS = ("bernoulli", "gilbert_elliott")
+FAULT_MODES = ("constant", "random")
+DIRECTIONS = ("ccw", "cw")
+DEFAULT_CONTROLLER = "leader_follower_los"
+PERIOD_TOLERANCE = 1e-9  # s: control period vs whole number of physics steps
+
+_NAME = re.compile(r"[A-Za-z0-9_-]+")
+
+
+# --------------------------------------------------------------------------- dataclasses
+@dataclass(frozen=True)
+class SimulationConfig:
+    duration: float = 100.0        # s, > 0
+    timestep: float = 0.005        # s, physics step, > 0, <= 0.05
+    control_rate: float = 10.0     # Hz, > 0; 1/control_rate a whole multiple of timestep
+    seed: int = 0
+    integrator: str = "RK4"        # RK4 | Euler | implicitfast
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """Standard deviations (0 = noise-free) and rates (None = every control period)."""
+    gyro_std: float = 0.0          # rad/s
+    accel_std: float = 0.0         # m/s^2
+    depth_std: float = 0.0         # m
+    heading_std: float = 0.0       # rad   (file key heading_std_deg)
+    dvl_std: float = 0.0           # m/s
+    position_std: float = 0.0      # m (acoustic position fix)
+    dvl_rate: float | None = None  # Hz
+    position_rate: float | None = None  # Hz
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    name: str                      # unique, [A-Za-z0-9_-]+
+    model: str = "remus100"        # one of mjauv.vehicles.VARIANTS
+    role: str = "follower"         # leader | follower (at most one leader)
+    position: tuple = (0.0, 0.0, -5.0)   # m, world ENU, z < 0 and above the seabed
+    yaw: float = 0.0               # rad, ENU yaw (counter-clockwise from east); file yaw_deg
+    pitch: float = 0.0             # rad; file pitch_deg (MuJoCo body frame, FLU)
+    roll: float = 0.0              # rad; file roll_deg
+    speed: float = 0.0             # m/s initial surge
+    rpm: float | None = None       # initial propeller state
+    coefficients: str = "adjusted"  # adjusted | table42
+    fin_model: str = "surfaces"    # surfaces | lumped
+    overrides: dict = field(default_factory=dict)   # coefficient -> absolute value
+    scale: dict = field(default_factory=dict)       # coefficient -> multiplicative factor
+    offset: tuple = (0.0, 0.0, 0.0)  # m, leader's path frame: x along, y left, z up
+    noise: SensorNoise = SensorNoise()
+    gains: dict = field(default_factory=dict)      # per-vehicle controller gain overrides
+
+
+@dataclass(frozen=True)
+class LeaderConfig:
+    type: str          # circle | helix | line | waypoints | lawnmower | exosystem
+    virtual: bool      # True: a virtual reference point leads; False: the leader vehicle
+    params: dict       # validated, SI, radians (see docs/scenarios.md)
+
+
+@dataclass(frozen=True)
+class EnvironmentConfig:
+    seabed_depth: float | None = None   # m, seabed plane at z = -seabed_depth
+    current: dict | None = None         # for mjauv.currents.make_current (validates it)
+
+
+@dataclass(frozen=True)
+class CommunicationConfig:
+    range: float = 1000.0               # m, > 0
+    sound_speed: float = 1500.0         # m/s, > 0
+    extra_delay: object = 0.0           # float >= 0 | callable(t) | {"distribution": ...}
+    loss: dict | None = None            # {"model": "bernoulli"|"gilbert_elliott", ...}
+    bitrate: float | None = None        # bit/s; None = no airtime limit
+    message_types: dict = field(default_factory=lambda: {
+        "state": {"period": 1.0, "size": 256, "topology": "in_range", "fault": None}})
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    name: str = DEFAULT_CONTROLLER
+    gains: dict = field(default_factory=dict)
+    overrides: dict = field(default_factory=dict)   # vehicle name -> gains dict
+    ground_truth: bool = False          # the controller reads true state
+
+
+@dataclass(frozen=True)
+class Expectations:
+    """Checks of a finished run; None = not checked."""
+    formation_error_final: float | None = None       # m
+    settling_time: float | None = None               # s
+    settling_band: float | None = None               # m (default: formation_error_final)
+    peak_error_after_settling: float | None = None   # m
+    tracking_error_final: float | None = None        # m
+    min_separation: float | None = None              # m
+    no_collision: bool = False
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str                  # [scenario] name, default: file stem
+    description: str           # [scenario] description, default ""
+    path: str                  # the file (absolute) or "<dict>"
+    simulation: SimulationConfig
+    vehicles: tuple            # of VehicleConfig, >= 1
+    leader: LeaderConfig | None
+    environment: EnvironmentConfig
+    communication: CommunicationConfig
+    controller: ControllerConfig
+    expect: Expectations
+
+
+# --------------------------------------------------------------------------- entry points
+def load_scenario(path) -> Scenario:
+    """Read and validate a scenario TOML file (see docs/scenarios.md)."""
+    shown = str(path)
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except FileNotFoundError:
+        raise MjauvError(f"{shown}: no such scenario file") from None
+    except IsADirectoryError:
+        raise MjauvError(f"{shown}: is a directory, expected a scenario file (.toml)") from None
+    except OSError as exc:
+        raise MjauvError(f"{shown}: cannot read the scenario file: {exc.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise MjauvError(f"{shown}: not UTF-8 text (byte {exc.start}); a scenario file is "
+                         "TOML") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise MjauvError(_one_line(f"{shown}: TOML syntax error: {exc}")) from None
+    return _build(data, shown, str(p.resolve()), p.stem)
+
+
+def scenario_from_dict(data: dict, path="<dict>") -> Scenario:
+    """Validate a scenario given as nested dicts in the TOML layout.
+
+    ``path`` only names the source in messages and in ``Scenario.path``.  ``data`` is not
+    modified and nothing in the Scenario aliases it.  Besides what TOML can hold, tuples,
+    numpy arrays and numpy scalars are accepted, and ``communication.extra_delay`` may be
+    a Python function of t (used as it is).
+    """
+    path = str(path)
+    stem = "scenario" if path == "<dict>" else Path(path).stem
+    return _build(data, path, path, stem)
+
+
+# --------------------------------------------------------------------------- helpers
+_REQUIRED = object()
+_NO_VALUE = object()
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split("\n"))
+
+
+def _join(prefix: str, name) -> str:
+    return f"{prefix}.{name}" if prefix else str(name)
+
+
+def _fmt(x) -> str:
+    return f"{x:g}" if isinstance(x, float) else str(x)
+
+
+def _bounds(gt=None, ge=None, lt=None, le=None) -> str:
+    lo = (gt, "(") if gt is not None else (ge, "[") if ge is not None else None
+    hi = (lt, ")") if lt is not None else (le, "]") if le is not None else None
+    if lo and hi:
+        return f" in {lo[1]}{_fmt(lo[0])}, {_fmt(hi[0])}{hi[1]}"
+    if lo:
+        return f" {'>' if lo[1] == '(' else '>='} {_fmt(lo[0])}"
+    if hi:
+        return f" {'<' if hi[1] == ')' else '<='} {_fmt(hi[0])}"
+    return ""
+
+
+def _suggest(value, candidates) -> str:
+    """'did you mean ...?' when a candidate is close, else the full list."""
+    candidates = [str(c) for c in candidates]
+    match = difflib.get_close_matches(str(value), candidates, n=1)
+    if match:
+        return f"did you mean {match[0]!r}?"
+    return "expected one of: " + ", ".join(candidates)
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _is_sequence(value) -> bool:
+    """A TOML array, or from Python callers a tuple or a numpy array."""
+    return isinstance(value, (list, tuple)) or (isinstance(value, np.ndarray)
+                                                and value.ndim >= 1)
+
+
+class _Ctx:
+    """Builds the one-line errors of one file and converts checked values."""
+
+    def __init__(self, path: str):
+        self.path = path
+
+    def error(self, key: str, what: str, value=_NO_VALUE) -> MjauvError:
+        text = f"{self.path}: {key}: {what}"
+        if value is not _NO_VALUE:
+            text += f", got {value!r}"
+        return MjauvError(_one_line(text))
+
+    # containers
+    def table(self, value, key, what="must be a table") -> dict:
+        if not isinstance(value, dict):
+            raise self.error(key, what, value)
+        return value
+
+    def section(self, data: dict, name: str) -> dict:
+        return self.table(data.get(name, {}), name, f"must be a table ([{name}])")
+
+    def keys(self, table: dict, prefix: str, allowed) -> None:
+        for k in table:
+            if k not in allowed:
+                raise self.error(_join(prefix, k), "unknown key; " + _suggest(k, allowed))
+
+    def get(self, table: dict, prefix: str, name: str, convert, default=_REQUIRED,
+            missing="required key is missing", **kw):
+        key = _join(prefix, name)
+        if name not in table:
+            if default is _REQUIRED:
+                raise self.error(key, missing)
+            return default
+        return convert(table[name], key, **kw)
+
+    # scalars
+    def number(self, value, key, *, gt=None, ge=None, lt=None, le=None, unit="") -> float:
+        want = "must be a number" + _bounds(gt, ge, lt, le) + (f" ({unit})" if unit else "")
+        if not _is_number(value):
+            raise self.error(key, want, value)
+        try:
+            x = float(value)
+        except OverflowError:
+            x = math.inf
+        if not math.isfinite(x):
+            raise self.error(key, want.replace("a number", "a finite number"), value)
+        if ((gt is not None and not x > gt) or (ge is not None and not x >= ge)
+                or (lt is not None and not x < lt) or (le is not None and not x <= le)):
+            raise self.error(key, want, value)
+        return x
+
+    def integer(self, value, key, *, ge=None, gt=None) -> int:
+        want = "must be an integer" + _bounds(gt, ge)
+        if not isinstance(value, numbers.Integral) or isinstance(value, bool):
+            raise self.error(key, want, value)
+        if (ge is not None and value < ge) or (gt is not None and value <= gt):
+            raise self.error(key, want, value)
+        return int(value)
+
+    def boolean(self, value, key) -> bool:
+        if not isinstance(value, bool):
+            raise self.error(key, "must be true or false", value)
+        return value
+
+    def string(self, value, key) -> str:
+        if not isinstance(value, str):
+            raise self.error(key, "must be a string", value)
+        return value
+
+    def name(self, value, key) -> str:
+        if not isinstance(value, str) or not _NAME.fullmatch(value):
+            raise self.error(key, "must be a name of letters, digits, '_' and '-'", value)
+        return value
+
+    def choice(self, value, key, options, what) -> str:
+        if not isinstance(value, str):
+            raise self.error(key, f"must be a string, one of: {', '.join(options)}", value)
+        if value not in options:
+            raise self.error(key, f"unknown {what} {value!r}; expected one of: "
+                             + ", ".join(options))
+        return value
+
+    def angle_deg(self, value, key, **kw) -> float:
+        return math.radians(self.number(value, key, unit="degrees", **kw))
+
+    def vector(self, value, key, n=3, what="[x, y, z] in m") -> tuple:
+        if not _is_sequence(value) or len(value) != n:
+            raise self.error(key, f"must be an array of {n} numbers {what}", value)
+        return tuple(self.number(v, f"{key}[{i}]") for i, v in enumerate(value))
+
+    def matrix(self, value, key, rows, cols, what) -> tuple:
+        if (not _is_sequence(value) or (rows is not None and len(value) != rows)
+                or not all(_is_sequence(r) and len(r) == cols for r in value)):
+            raise self.error(key, f"must be {what}", value)
+        return tuple(self.vector(r, f"{key}[{i}]", cols, "") for i, r in enumerate(value))
+
+
+def virtual_leader_name(vehicles) -> str:
+    """The channel node name of a virtual leader: 'leader', or 'virtual_leader' when a
+    vehicle is already named 'leader'.  Topology edges may use it."""
+    return "virtual_leader" if any(v.name == "leader" for v in vehicles) else "leader"
+
+
+def _available_controllers() -> list[str]:
+    """Registered controller names; the default alone while the registry does not exist."""
+    try:
+        from mjauv import controllers
+    except ImportError:
+        return [DEFAULT_CONTROLLER]
+    available = getattr(controllers, "available", None)
+    if available is None:
+        return [DEFAULT_CONTROLLER]
+    return list(available())
+
+
+def _controller_gain_names(name: str) -> tuple[str, ...] | None:
+    """The gain names a registered controller accepts (its ``default_gains``), or None
+    when the registry cannot say (then the controller checks them when it is built)."""
+    try:
+        from mjauv import controllers
+        cls = controllers.get(name)
+    except (ImportError, AttributeError, MjauvError):
+        return None
+    gains = getattr(cls, "default_gains", None)
+    return tuple(gains) if isinstance(gains, dict) else None
+
+
+@cache
+def _coefficient_names(coefficient_set: str) -> tuple[str, ...]:
+    cfg = _vehicles.plugin_config(coefficient_set=coefficient_set)
+    return tuple(k for k in cfg if k not in ("fin_model", "current"))
+
+
+def _rpm_max() -> float:
+    return float(_vehicles.vehicle_data("remus100")["propeller"]["rpm_max"])
+
+
+def _hull_diameter() -> float:
+    return float(_vehicles.vehicle_data("remus100")["body"]["diameter"])
+
+
+# --------------------------------------------------------------------------- sections
+_SECTIONS = ("scenario", "simulation", "vehicles", "leader", "environment", "communication",
+             "controller", "expect")
+
+
+def _build(data, shown: str, stored: str, stem: str) -> Scenario:
+    ctx = _Ctx(shown)
+    if not isinstance(data, dict):
+        raise MjauvError(f"{shown}: a scenario must be a table of sections, got {data!r}")
+    ctx.keys(data, "", _SECTIONS)
+
+    meta = ctx.section(data, "scenario")
+    ctx.keys(meta, "scenario", ("name", "description"))
+    name = ctx.get(meta, "scenario", "name", ctx.string, stem)
+    if not name.strip() or "\n" in name:
+        raise ctx.error("scenario.name", "must be a non-empty one-line string", name)
+    description = ctx.get(meta, "scenario", "description", ctx.string, "")
+
+    simulation = _simulation(ctx, ctx.section(data, "simulation"))
+    environment = _environment(ctx, ctx.section(data, "environment"))
+    _check_current(ctx, environment.current, simulation.seed, stored)
+    vehicles = _vehicles_section(ctx, data, environment)
+    leader = _leader(ctx, data, vehicles, environment, simulation)
+    communication = _communication(ctx, ctx.section(data, "communication"), vehicles,
+                                   leader, simulation)
+    controller = _controller(ctx, ctx.section(data, "controller"), vehicles)
+    expect = _expect(ctx, ctx.section(data, "expect"), simulation, vehicles, leader)
+    return Scenario(name=name, description=description, path=stored, simulation=simulation,
+                    vehicles=vehicles, leader=leader, environment=environment,
+                    communication=communication, controller=controller, expect=expect)
+
+
+def _simulation(ctx: _Ctx, t: dict) -> SimulationConfig:
+    p = "simulation"
+    ctx.keys(t, p, ("duration", "timestep", "control_rate", "seed", "integrator"))
+    d = SimulationConfig()
+    duration = ctx.get(t, p, "duration", ctx.number, d.duration, gt=0, unit="s")
+    timestep = ctx.get(t, p, "timestep", ctx.number, d.timestep, gt=0, le=0.05, unit="s")
+    rate = ctx.get(t, p, "control_rate", ctx.number, d.control_rate, gt=0, unit="Hz")
+    period = 1.0 / rate
+    steps = round(period / timestep)
+    if steps < 1 or abs(period - steps * timestep) > PERIOD_TOLERANCE:
+        raise ctx.error(f"{p}.control_rate", f"the control period 1/control_rate = {period:g} s "
+                        f"must be a whole multiple of {p}.timestep = {timestep:g} s",
+                        t.get("control_rate", rate))
+    seed = ctx.get(t, p, "seed", ctx.integer, d.seed, ge=0)
+    integrator = ctx.get(t, p, "integrator", ctx.choice, d.integrator, options=INTEGRATORS,
+                         what="integrator")
+    return SimulationConfig(duration, timestep, rate, seed, integrator)
+
+
+def _environment(ctx: _Ctx, t: dict) -> EnvironmentConfig:
+    p = "environment"
+    ctx.keys(t, p, ("seabed_depth", "current"))
+    seabed = ctx.get(t, p, "seabed_depth", ctx.number, None, gt=0, unit="m")
+    current = None
+    if "current" in t:
+        current = ctx.table(t["current"], f"{p}.current",
+                            "must be a table ([environment.current]) with a 'type' string")
+        ctx.get(current, f"{p}.current", "type", ctx.string,
+                missing="required key is missing (the kind of current)")
+        current = copy.deepcopy(current)
+    return EnvironmentConfig(seabed_depth=seabed, current=current)
+
+
+def _check_current(ctx: _Ctx, current: dict | None, seed: int, stored: str) -> None:
+    """Build the current once so that its errors show at load time, with the file name
+    (mjauv.currents validates the table; the Scenario keeps the table itself)."""
+    if current is None:
+        return
+    try:
+        from mjauv.currents import make_current
+    except ImportError:
+        return
+    base = "." if stored.startswith("<") else os.path.dirname(os.path.abspath(stored))
+    try:
+        make_current(current, seed=seed, base_dir=base, key="environment.current")
+    except MjauvError as exc:
+        raise MjauvError(_one_line(f"{ctx.path}: {exc}")) from None
+
+
+def _depth_ok(ctx: _Ctx, key: str, pos: tuple, env: EnvironmentConfig, value) -> None:
+    if not pos[2] < 0:
+        raise ctx.error(key, "z must be < 0 (below the surface; z is up)", value)
+    if env.seabed_depth is not None and not pos[2] > -env.seabed_depth:
+        raise ctx.error(key, f"z must be above the seabed (z > {-env.seabed_depth:g}, "
+                        "environment.seabed_depth)", value)
+
+
+_VEHICLE_KEYS = ("name", "model", "role", "position", "yaw_deg", "pitch_deg", "roll_deg",
+                 "speed", "rpm", "coefficients", "fin_model", "overrides", "scale", "offset",
+                 "noise", "gains")
+_NOISE_KEYS = ("gyro_std", "accel_std", "depth_std", "heading_std_deg", "dvl_std",
+               "position_std", "dvl_rate", "position_rate")
+
+
+def _vehicles_section(ctx: _Ctx, data: dict, env: EnvironmentConfig) -> tuple:
+    raw = data.get("vehicles", _NO_VALUE)
+    if raw is _NO_VALUE:
+        raise ctx.error("vehicles", "at least one vehicle is required ([[vehicles]] with a "
+                        "name)")
+    if not isinstance(raw, (list, tuple)) or not all(isinstance(v, dict) for v in raw):
+        raise ctx.error("vehicles", "must be an array of tables ([[vehicles]])", raw)
+    if not raw:
+        raise ctx.error("vehicles", "at least one vehicle is required", raw)
+    out, seen = [], {}
+    for i, t in enumerate(raw):
+        v = _vehicle(ctx, t, f"vehicles[{i}]", env)
+        if v.name in seen:
+            raise ctx.error(f"vehicles[{i}].name", "duplicate vehicle name (also "
+                            f"vehicles[{seen[v.name]}].name)", v.name)
+        seen[v.name] = i
+        out.append(v)
+    leaders = [i for i, v in enumerate(out) if v.role == "leader"]
+    if len(leaders) > 1:
+        raise ctx.error(f"vehicles[{leaders[1]}].role", "at most one vehicle can be the "
+                        f"leader (vehicles[{leaders[0]}] already is)", "leader")
+    close = _hull_diameter()
+    for j, b in enumerate(out):
+        for i, a in enumerate(out[:j]):
+            if math.dist(a.position, b.position) < close:
+                raise ctx.error(f"vehicles[{j}].position", f"starts inside vehicles[{i}] "
+                                f"({a.name!r} at {a.position}); give each vehicle its own "
+                                "position", b.position)
+    return tuple(out)
+
+
+def _vehicle(ctx: _Ctx, t: dict, p: str, env: EnvironmentConfig) -> VehicleConfig:
+    ctx.keys(t, p, _VEHICLE_KEYS)
+    name = ctx.get(t, p, "name", ctx.name,
+                   missing="required key is missing (a unique name of letters, digits, _ -)")
+    model = ctx.get(t, p, "model", ctx.choice, "remus100", options=_vehicles.VARIANTS,
+                    what="vehicle model")
+    role = ctx.get(t, p, "role", ctx.choice, "follower", options=ROLES, what="role")
+    position = ctx.get(t, p, "position", ctx.vector, (0.0, 0.0, -5.0))
+    _depth_ok(ctx, f"{p}.position", position, env, t.get("position", position))
+    yaw = ctx.get(t, p, "yaw_deg", ctx.angle_deg, 0.0)
+    pitch = ctx.get(t, p, "pitch_deg", ctx.angle_deg, 0.0, gt=-90, lt=90)
+    roll = ctx.get(t, p, "roll_deg", ctx.angle_deg, 0.0)
+    speed = ctx.get(t, p, "speed", ctx.number, 0.0, unit="m/s")
+    rpm_max = _rpm_max()
+    rpm = ctx.get(t, p, "rpm", ctx.number, None, ge=-rpm_max, le=rpm_max, unit="rev/min")
+    coefficients = ctx.get(t, p, "coefficients", ctx.choice, "adjusted",
+                           options=_vehicles.COEFFICIENT_SETS, what="coefficient set")
+    fin_model = ctx.get(t, p, "fin_model", ctx.choice, "surfaces",
+                        options=_vehicles.FIN_MODELS, what="fin model")
+    names = _coefficient_names(coefficients)
+    overrides = _coefficient_table(ctx, t, p, "overrides", names, {})
+    scale = _coefficient_table(ctx, t, p, "scale", names, {"ge": 0})
+    for k in scale:
+        if k in overrides:
+            raise ctx.error(f"{p}.scale.{k}", f"{k} is also set in {p}.overrides; give an "
+                            "absolute value or a factor, not both", scale[k])
+    offset = ctx.get(t, p, "offset", ctx.vector, (0.0, 0.0, 0.0),
+                     what="[along, left, up] in m")
+    noise = _noise(ctx, ctx.get(t, p, "noise", ctx.table, {}), f"{p}.noise")
+    gains = copy.deepcopy(ctx.get(t, p, "gains", ctx.table, {}))
+    return VehicleConfig(name=name, model=model, role=role, position=position, yaw=yaw,
+                         pitch=pitch, roll=roll, speed=speed, rpm=rpm,
+                         coefficients=coefficients, fin_model=fin_model, overrides=overrides,
+                         scale=scale, offset=offset, noise=noise, gains=gains)
+
+
+def _coefficient_table(ctx: _Ctx, t: dict, p: str, which: str, names, bounds) -> dict:
+    table = ctx.get(t, p, which, ctx.table, {})
+    out = {}
+    for k, v in table.items():
+        key = f"{p}.{which}.{k}"
+        if k not in names:
+            raise ctx.error(key, "unknown coefficient; " + _suggest(k, names))
+        out[k] = ctx.number(v, key, **bounds)
+    return out
+
+
+def _noise(ctx: _Ctx, t: dict, p: str) -> SensorNoise:
+    ctx.keys(t, p, _NOISE_KEYS)
+
+    def std(k, unit):
+        return ctx.get(t, p, k, ctx.number, 0.0, ge=0, unit=unit)
+
+    def rate(k):
+        return ctx.get(t, p, k, ctx.number, None, gt=0, unit="Hz")
+
+    return SensorNoise(
+        gyro_std=std("gyro_std", "rad/s"), accel_std=std("accel_std", "m/s^2"),
+        depth_std=std("depth_std", "m"),
+        heading_std=math.radians(std("heading_std_deg", "degrees")),
+        dvl_std=std("dvl_std", "m/s"), position_std=std("position_std", "m"),
+        dvl_rate=rate("dvl_rate"), position_rate=rate("position_rate"))
+
+
+_LEADER_PARAMS = {
+    "circle": ("center", "radius", "speed", "direction", "phase_deg"),
+    "helix": ("center", "radius", "speed", "direction", "phase_deg", "climb_rate"),
+    "line": ("start", "yaw_deg", "speed"),
+    "waypoints": ("points", "speed", "loop"),
+    "lawnmower": ("origin", "length", "width", "spacing", "speed", "yaw_deg"),
+    "exosystem": ("A", "x0", "C"),
+}
+
+
+def _leader(ctx: _Ctx, data: dict, vehicles: tuple, env: EnvironmentConfig,
+            sim: SimulationConfig) -> LeaderConfig | None:
+    p = "leader"
+    leads = [i for i, v in enumerate(vehicles) if v.role == "leader"]
+    if "leader" not in data:
+        if leads:
+            raise ctx.error(f"vehicles[{leads[0]}].role", "a leader vehicle needs a [leader] "
+                            "table with the path it tracks", "leader")
+        return None
+    t = ctx.section(data, p)
+    if "type" not in t:
+        ctx.keys(t, p, ("type", "virtual", *sorted({k for v in _LEADER_PARAMS.values()
+                                                    for k in v})))
+    kind = ctx.get(t, p, "type", ctx.choice, options=LEADER_TYPES, what="leader type",
+                   missing="required key is missing; expected one of: "
+                   + ", ".join(LEADER_TYPES))
+    ctx.keys(t, p, ("type", "virtual", *_LEADER_PARAMS[kind]))
+    virtual = ctx.get(t, p, "virtual", ctx.boolean, not leads)
+    if virtual and leads:
+        raise ctx.error(f"{p}.virtual", f"must be false: vehicles[{leads[0]}] "
+                        f"({vehicles[leads[0]].name!r}) has role 'leader' and tracks the "
+                        "path", True)
+    if not virtual and not leads:
+        raise ctx.error(f"{p}.virtual", "false needs one vehicle with role = 'leader' to "
+                        "track the path; none has it", False)
+
+    need = f"required key is missing (leader type {kind!r})"
+
+    def get(name, convert, default=_REQUIRED, **kw):
+        return ctx.get(t, p, name, convert, default, missing=need, **kw)
+
+    def point(name):
+        value = get(name, ctx.vector)
+        _depth_ok(ctx, f"{p}.{name}", value, env, t[name])
+        return value
+
+    def speed():
+        return get("speed", ctx.number, gt=0, unit="m/s")
+
+    params: dict = {}
+    if kind in ("circle", "helix"):
+        params["center"] = point("center")
+        params["radius"] = get("radius", ctx.number, gt=0, unit="m")
+        params["speed"] = speed()
+        params["direction"] = get("direction", ctx.choice, "ccw", options=DIRECTIONS,
+                                  what="direction")
+        params["phase"] = get("phase_deg", ctx.angle_deg, 0.0)
+        if kind == "helix":
+            climb = get("climb_rate", ctx.number, unit="m/s, + is up")
+            params["climb_rate"] = climb
+            z_end = params["center"][2] + climb * sim.duration
+            for hit, below in (("surface", z_end < 0),
+                               ("seabed", env.seabed_depth is None
+                                or z_end > -env.seabed_depth)):
+                if not below:
+                    raise ctx.error(f"{p}.climb_rate", f"the helix reaches the {hit} before "
+                                    f"simulation.duration ends (z = {z_end:g} m)",
+                                    t["climb_rate"])
+    elif kind == "line":
+        params["start"] = point("start")
+        params["yaw"] = get("yaw_deg", ctx.angle_deg, 0.0)
+        params["speed"] = speed()
+    elif kind == "waypoints":
+        raw = get("points", lambda v, k: v)
+        if not _is_sequence(raw) or len(raw) < 2:
+            raise ctx.error(f"{p}.points", "must be an array of at least 2 points [x, y, z] "
+                            "in m", raw)
+        points = []
+        for i, q in enumerate(raw):
+            key = f"{p}.points[{i}]"
+            q = ctx.vector(q, key)
+            _depth_ok(ctx, key, q, env, raw[i])
+            if points and q == points[-1]:
+                raise ctx.error(key, f"repeats {p}.points[{i - 1}] (a segment of zero "
+                                "length)", raw[i])
+            points.append(q)
+        params["points"] = tuple(points)
+        params["speed"] = speed()
+        params["loop"] = get("loop", ctx.boolean, False)
+        if params["loop"] and points[0] == points[-1]:
+            raise ctx.error(f"{p}.points[{len(points) - 1}]", "with loop = true the path "
+                            "closes itself; the last point must differ from the first",
+                            raw[-1])
+    elif kind == "lawnmower":
+        params["origin"] = point("origin")
+        params["length"] = get("length", ctx.number, gt=0, unit="m")
+        params["width"] = get("width", ctx.number, gt=0, unit="m")
+        params["spacing"] = get("spacing", ctx.number, gt=0, le=params["width"],
+                                unit="m, at most leader.width")
+        params["speed"] = speed()
+        params["yaw"] = get("yaw_deg", ctx.angle_deg, 0.0)
+    else:  # exosystem
+        raw_a = get("A", lambda v, k: v)
+        n = len(raw_a) if _is_sequence(raw_a) else 0
+        a = ctx.matrix(raw_a, f"{p}.A", None, n, "a square n x n array of numbers")
+        if n < 1:
+            raise ctx.error(f"{p}.A", "must be a square n x n array of numbers, n >= 1", raw_a)
+        params["A"] = a
+        params["x0"] = get("x0", ctx.vector, n=n, what=f"(n = {n}, the size of leader.A)")
+        params["C"] = get("C", ctx.matrix, rows=3, cols=n,
+                          what=f"a 3 x {n} array of numbers (3 rows of n = {n}, the size "
+                               "of leader.A)")
+    return LeaderConfig(type=kind, virtual=virtual, params=params)
+
+
+def _communication(ctx: _Ctx, t: dict, vehicles: tuple, leader: LeaderConfig | None,
+                   sim: SimulationConfig) -> CommunicationConfig:
+    p = "communication"
+    ctx.keys(t, p, ("range", "sound_speed", "extra_delay", "loss", "bitrate", "messages"))
+    d = CommunicationConfig()
+    rng = ctx.get(t, p, "range", ctx.number, d.range, gt=0, unit="m")
+    sound = ctx.get(t, p, "sound_speed", ctx.number, d.sound_speed, gt=0, unit="m/s")
+    delay = _extra_delay(ctx, t["extra_delay"], f"{p}.extra_delay", sim) \
+        if "extra_delay" in t else d.extra_delay
+    loss = _loss(ctx, t["loss"], f"{p}.loss") if "loss" in t else None
+    bitrate = ctx.get(t, p, "bitrate", ctx.number, None, gt=0, unit="bit/s")
+    if "messages" in t:
+        names = [v.name for v in vehicles]
+        if leader is not None and leader.virtual:
+            names.append(virtual_leader_name(vehicles))
+        messages = _messages(ctx, t["messages"], f"{p}.messages", names)
+    else:
+        messages = d.message_types
+    return CommunicationConfig(range=rng, sound_speed=sound, extra_delay=delay, loss=loss,
+                               bitrate=bitrate, message_types=messages)
+
+
+_DISTRIBUTION_PARAMS = {"uniform": ("low", "high"), "normal": ("mean", "std"),
+                        "exponential": ("mean",)}
+
+
+def _extra_delay(ctx: _Ctx, value, key: str, sim: SimulationConfig):
+    if _is_number(value):
+        return ctx.number(value, key, ge=0, unit="s")
+    if isinstance(value, str):
+        try:
+            fn = parse_time_expression(value)
+        except MjauvError as exc:
+            raise ctx.error(key, str(exc)) from None
+        t = np.linspace(0.0, sim.duration, 2001)
+        with np.errstate(all="ignore"):
+            v = fn(t)
+        bad = np.flatnonzero(~np.isfinite(v) | (v < 0))
+        if bad.size:
+            i = bad[0]
+            raise ctx.error(key, f"the delay must be a finite number >= 0 s for 0 <= t <= "
+                            f"simulation.duration; it is {v[i]:g} at t = {t[i]:g} s", value)
+        return fn
+    if callable(value):      # from Python callers: a function of t (s), used as it is
+        return value
+    if isinstance(value, dict):
+        kind = ctx.get(value, key, "distribution", ctx.choice, options=DELAY_DISTRIBUTIONS,
+                       what="distribution", missing="required key is missing; expected one "
+                       "of: " + ", ".join(DELAY_DISTRIBUTIONS))
+        names = _DISTRIBUTION_PARAMS[kind]
+        ctx.keys(value, key, ("distribution", *names))
+        need = f"required key is missing (distribution {kind!r})"
+        out = {"distribution": kind}
+        for n in names:
+            out[n] = ctx.get(value, key, n, ctx.number, missing=need, ge=0, unit="s")
+        if kind == "uniform" and out["high"] < out["low"]:
+            raise ctx.error(f"{key}.high", f"must be >= {key}.low = {out['low']:g}",
+                            value["high"])
+        return out
+    raise ctx.error(key, "must be a number >= 0 (s), an expression of t such as "
+                    "'0.25*(1 + sin(2*t))', or a table with a 'distribution'", value)
+
+
+_LOSS_PARAMS = {"bernoulli": {"probability": _REQUIRED},
+                "gilbert_elliott": {"p_good_to_bad": _REQUIRED, "p_bad_to_good": _REQUIRED,
+                                    "loss_good": 0.0, "loss_bad": 1.0}}
+
+
+def _loss(ctx: _Ctx, value, key: str) -> dict:
+    t = ctx.table(value, key, "must be a table ([communication.loss]) with a 'model'")
+    model = ctx.get(t, key, "model", ctx.choice, options=LOSS_MODELS, what="loss model",
+                    missing="required key is missing; expected one of: "
+                    + ", ".join(LOSS_MODELS))
+    params = _LOSS_PARAMS[model]
+    ctx.keys(t, key, ("model", *params))
+    out = {"model": model}
+    for n, default in params.items():
+        out[n] = ctx.get(t, key, n, ctx.number, default, ge=0, le=1,
+                         missing=f"required key is missing (loss model {model!r})")
+    return out
+
+
+_MESSAGE_KEYS = ("type", "period", "size", "topology", "fault")
+
+
+def _messages(ctx: _Ctx, value, key: str, names: list) -> dict:
+    if not isinstance(value, (list, tuple)) or not all(isinstance(m, dict) for m in value):
+        raise ctx.error(key, "must be an array of tables ([[communication.messages]])", value)
+    out: dict = {}
+    where: dict = {}
+    for i, m in enumerate(value):
+        p = f"{key}[{i}]"
+        ctx.keys(m, p, _MESSAGE_KEYS)
+        kind = ctx.get(m, p, "type", ctx.name,
+                       missing="required key is missing (the message kind, e.g. 'state')")
+        if kind in out:
+            raise ctx.error(f"{p}.type", f"duplicate message type (also {key}[{where[kind]}])",
+                            kind)
+        where[kind] = i
+        period = ctx.get(m, p, "period", ctx.number, 1.0, gt=0, unit="s")
+        size = ctx.get(m, p, "size", ctx.integer, 256, gt=0)
+        topology = _topology(ctx, m.get("topology", "in_range"), f"{p}.topology", names)
+        fault = _fault(ctx, m["fault"], f"{p}.fault") if "fault" in m else None
+        out[kind] = {"period": period, "size": size, "topology": topology, "fault": fault}
+    return out
+
+
+def _topology(ctx: _Ctx, value, key: str, names: list):
+    if value == "in_range":
+        return "in_range"
+    if not isinstance(value, dict):
+        raise ctx.error(key, "must be 'in_range' or a table {edges = [[from, to], ...], "
+                        "directed = true|false}", value)
+    ctx.keys(value, key, ("edges", "directed"))
+    directed = ctx.get(value, key, "directed", ctx.boolean, False)
+    raw = ctx.get(value, key, "edges", lambda v, k: v,
+                  missing="required key is missing (an array of [from, to] vehicle names)")
+    if not _is_sequence(raw) or not len(raw):
+        raise ctx.error(f"{key}.edges", "must be a non-empty array of [from, to] vehicle "
+                        "names", raw)
+    edges, seen = [], {}
+    for i, e in enumerate(raw):
+        k = f"{key}.edges[{i}]"
+        if not _is_sequence(e) or len(e) != 2:
+            raise ctx.error(k, "must be a pair [from, to] of vehicle names", e)
+        for name in e:
+            if name not in names:
+                raise ctx.error(k, f"unknown vehicle {name!r}; expected one of: "
+                                + ", ".join(names))
+        a, b = e
+        if a == b:
+            raise ctx.error(k, "an edge must join two different vehicles", e)
+        ident = (a, b) if directed else tuple(sorted((a, b)))
+        if ident in seen:
+            raise ctx.error(k, f"duplicate edge (also {key}.edges[{seen[ident]}])", e)
+        seen[ident] = i
+        edges.append((str(a), str(b)))
+    return {"edges": tuple(edges), "directed": directed}
+
+
+def _fault(ctx: _Ctx, value, key: str) -> dict:
+    t = ctx.table(value, key, "must be a table {gain = [s1, s2], mode, fields}")
+    ctx.keys(t, key, ("gain", "mode", "fields"))
+    gain = ctx.get(t, key, "gain", ctx.vector, n=2, what="[s1, s2] with 0 < s1 <= s2")
+    if not 0 < gain[0] <= gain[1]:
+        raise ctx.error(f"{key}.gain", "must be [s1, s2] with 0 < s1 <= s2", t["gain"])
+    mode = ctx.get(t, key, "mode", ctx.choice, "constant", options=FAULT_MODES,
+                   what="fault mode")
+    fields = ctx.get(t, key, "fields", lambda v, k: v,
+                     missing="required key is missing (the message fields the fault scales)")
+    if (not _is_sequence(fields) or not len(fields)
+            or not all(isinstance(f, str) and _NAME.fullmatch(f) for f in fields)):
+        raise ctx.error(f"{key}.fields", "must be a non-empty array of field names", fields)
+    if len(set(fields)) != len(fields):
+        raise ctx.error(f"{key}.fields", "names a field twice", fields)
+    return {"gain": gain, "mode": mode, "fields": tuple(str(f) for f in fields)}
+
+
+def _controller(ctx: _Ctx, t: dict, vehicles: tuple) -> ControllerConfig:
+    p = "controller"
+    ctx.keys(t, p, ("name", "gains", "overrides", "ground_truth"))
+    name = ctx.get(t, p, "name", ctx.string, DEFAULT_CONTROLLER)
+    available = _available_controllers()
+    if name not in available:
+        raise ctx.error(f"{p}.name", f"unknown controller {name!r}; expected one of: "
+                        + ", ".join(available))
+    gains = copy.deepcopy(ctx.get(t, p, "gains", ctx.table, {}))
+    raw = ctx.get(t, p, "overrides", ctx.table, {})
+    by_name = {v.name: (i, v) for i, v in enumerate(vehicles)}
+    overrides = {}
+    for vname, g in raw.items():
+        k = f"{p}.overrides.{vname}"
+        if vname not in by_name:
+            raise ctx.error(k, f"unknown vehicle {vname!r}; expected one of: "
+                            + ", ".join(by_name))
+        g = ctx.table(g, k, f"must be a table of gains ([controller.overrides.{vname}])")
+        i, v = by_name[vname]
+        for gain in g:
+            if gain in v.gains:
+                raise ctx.error(f"{k}.{gain}", f"also set in vehicles[{i}].gains; give a "
+                                "vehicle's gain in one place", g[gain])
+        overrides[vname] = copy.deepcopy(g)
+    known = _controller_gain_names(name)
+    if known is not None:
+        tables = [(f"{p}.gains", gains)]
+        tables += [(f"{p}.overrides.{n}", g) for n, g in overrides.items()]
+        tables += [(f"vehicles[{i}].gains", v.gains) for i, v in enumerate(vehicles)]
+        for prefix, table in tables:
+            for gain in table:
+                if gain not in known:
+                    raise ctx.error(f"{prefix}.{gain}", f"unknown gain of controller {name!r}; "
+                                    + _suggest(gain, known))
+    ground_truth = ctx.get(t, p, "ground_truth", ctx.boolean, False)
+    return ControllerConfig(name=name, gains=gains, overrides=overrides,
+                            ground_truth=ground_truth)
+
+
+_EXPECT_KEYS = ("formation_error_final", "settling_time", "settling_band",
+                "peak_error_after_settling", "tracking_error_final", "min_separation",
+                "no_collision")
+
+
+def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
+            leader: LeaderConfig | None) -> Expectations:
+    p = "expect"
+    ctx.keys(t, p, _EXPECT_KEYS)
+
+    def metres(k):
+        return ctx.get(t, p, k, ctx.number, None, gt=0, unit="m")
+
+    final = metres("formation_error_final")
+    settling = ctx.get(t, p, "settling_time", ctx.number, None, ge=0, le=sim.duration,
+                       unit="s, at most simulation.duration")
+    band = metres("settling_band")
+    if band is None:
+        band = final
+    peak = metres("peak_error_after_settling")
+    for k, v in (("settling_time", settling), ("peak_error_after_settling", peak)):
+        if v is not None and band is None:
+            raise ctx.error(f"{p}.{k}", "needs expect.settling_band or "
+                            "expect.formation_error_final (the band that counts as settled)",
+                            t[k])
+    followers = sum(v.role == "follower" for v in vehicles)
+    for k in ("formation_error_final", "settling_time", "peak_error_after_settling"):
+        if k in t and (leader is None or not followers):
+            raise ctx.error(f"{p}.{k}", "needs a [leader] and at least one follower (the "
+                            "formation error is each follower's distance to its slot)", t[k])
+    tracking = metres("tracking_error_final")
+    if tracking is not None and (leader is None or leader.virtual):
+        raise ctx.error(f"{p}.tracking_error_final", "needs a vehicle with role = 'leader' "
+                        "tracking the [leader] path", t["tracking_error_final"])
+    separation = metres("min_separation")
+    if separation is not None and len(vehicles) < 2:
+        raise ctx.error(f"{p}.min_separation", "needs at least two vehicles",
+                        t["min_separation"])
+    no_collision = ctx.get(t, p, "no_collision", ctx.boolean, False)
+    return Expectations(formation_error_final=final, settling_time=settling,
+                        settling_band=band, peak_error_after_settling=peak,
+                        tracking_error_final=tracking, min_separation=separation,
+                        no_collision=no_collision)

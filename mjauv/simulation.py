@@ -1,0 +1,459 @@
+"""The simulation loop: physics in MuJoCo's C loop, everything else at the control rate.
+
+Every control period: the current at each hull is written into the plugin state; the
+sensors are read (one ``mj_forward``, all vehicles at once with numpy) and noised; the
+acoustic channel delivers the messages that are due and takes the new broadcasts; each
+vehicle's controller turns its observation and inbox into commands, which are applied
+with their limits; the buffers record the period.  Then MuJoCo steps the physics
+``steps_per_control`` times in C.  ``Simulation`` can be stepped from a notebook;
+``run(scenario)`` does the whole run and returns a ``Result``.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from mjauv import controllers, frames, hydro, metrics, paths, vehicles, world
+from mjauv.allocation import ThrustAllocator
+from mjauv.channel import AcousticChannel
+from mjauv.currents import make_current
+from mjauv.errors import MjauvError
+
+DVL_BOTTOM_LOCK = 30.0   # m of altitude below which the DVL has bottom-track (REMUS 100 class)
+COMMANDS = ("propeller",) + vehicles.FINS + vehicles.TUNNELS
+
+
+@dataclass
+class VehicleInfo:
+    """What a controller may know about its own vehicle and the fleet."""
+    index: int
+    name: str
+    role: str
+    model: str
+    offset: np.ndarray
+    leader_index: int        # channel node of the leader (vehicle or virtual), -1 if none
+    names: list
+
+
+@dataclass
+class Result:
+    """A finished (or stopped) run: summary dict, time series and events."""
+    summary: dict
+    series: dict = field(repr=False)
+    events: list = field(default_factory=list)
+    passed: bool = True
+    diverged: bool = False
+
+
+class Simulation:
+    """One scenario in MuJoCo.  ``step_control()`` advances one control period."""
+
+    def __init__(self, scenario, seed: int | None = None):
+        self.scenario = scenario
+        self.seed = scenario.simulation.seed if seed is None else int(seed)
+        sim = scenario.simulation
+        self.dt = 1.0 / sim.control_rate
+        self.steps_per_control = int(round(self.dt / sim.timestep))
+        self.w = world.build(scenario)
+        self.model, self.data = self.w.model, self.w.data
+        n = self.n = self.w.n
+        self.rng = np.random.default_rng(self.seed)
+        vs = scenario.vehicles
+        self.roles = [v.role for v in vs]
+        self.offsets = np.array([v.offset for v in vs], float)
+        self.path = paths.make_path(scenario.leader) if scenario.leader else None
+        self._ref_cache = (None, None)
+        leader_vehicle = [i for i, v in enumerate(vs) if v.role == "leader"]
+        self.virtual = scenario.leader is not None and scenario.leader.virtual
+        self.leader_vehicle = leader_vehicle[0] if leader_vehicle else -1
+        names = list(self.w.names)
+        if self.virtual:
+            names.append("leader" if "leader" not in names else "virtual_leader")
+            self.leader_node = n
+        else:
+            self.leader_node = self.leader_vehicle
+        self.node_names = names
+        com = scenario.communication
+        self.channel = AcousticChannel(
+            len(names), names, range=com.range, sound_speed=com.sound_speed,
+            extra_delay=com.extra_delay, loss=com.loss, bitrate=com.bitrate,
+            message_types=com.message_types, seed=self.seed + 1)
+        self.current = make_current(scenario.environment.current, seed=self.seed + 2,
+                                    base_dir=_folder(scenario.path))
+        self.next_broadcast = {kind: 0.0 for kind in com.message_types}
+        cls = controllers.get(scenario.controller.name)
+        self.controllers = []
+        for i, v in enumerate(vs):
+            gains = {**scenario.controller.gains, **scenario.controller.overrides.get(v.name, {}),
+                     **v.gains}
+            info = VehicleInfo(i, v.name, v.role, v.model, self.offsets[i], self.leader_node,
+                               names)
+            self.controllers.append(cls(info, gains, scenario))
+        self.ground_truth = bool(scenario.controller.ground_truth or cls.ground_truth)
+        self.allocator = (ThrustAllocator()
+                          if any(v.model == "remus100_hover" for v in vs) else None)
+        m = self.model
+        self.ctrl_index = np.stack([self.w.ctrl[a] for a in COMMANDS], axis=1)   # (n, 9)
+        rng = m.actuator_ctrlrange
+        self.ctrl_limit = np.where(self.ctrl_index >= 0,
+                                   np.abs(rng[np.maximum(self.ctrl_index, 0), 1]), 1.0)
+        self.noise = [v.noise for v in vs]
+        self._last_fix = np.full(n, -np.inf)
+        self._last_dvl = np.full(n, -np.inf)
+        self._fix = self._true_positions().copy()
+        self._dvl = np.zeros((n, 3))
+        self.events: list[tuple[float, str]] = []
+        self._contacts: set = set()
+        self.time = 0.0
+        K = int(round(sim.duration / self.dt)) + 1
+        nodes = len(names)
+        self._log = {"t": np.zeros(K), "position": np.zeros((K, n, 3)),
+                     "quaternion": np.zeros((K, n, 4)), "velocity": np.zeros((K, n, 3)),
+                     "commands": np.zeros((K, n, len(COMMANDS))),
+                     "actual": np.zeros((K, n, len(COMMANDS))), "current": np.zeros((K, n, 3)),
+                     "links": np.zeros((K, nodes, nodes), bool), "reference": np.zeros((K, 3)),
+                     "leader_position": np.zeros((K, 3)), "path_yaw": np.zeros(K)}
+        self._signals: dict[str, np.ndarray] = {}   # controller log entries, (K, n)
+        self._k = 0                                  # rows recorded
+        self.diverged = None
+        self._record()
+
+    # ------------------------------------------------------------------ state access
+    def _true_positions(self) -> np.ndarray:
+        d = self.data
+        return d.xpos[self.w.body].copy()
+
+    def _quaternions(self) -> np.ndarray:
+        return self.data.xquat[self.w.body].copy()
+
+    def _reference(self, t):
+        """The leader reference at t (cached: several parts of a period ask for it)."""
+        if self.path is None:
+            return None
+        if self._ref_cache[0] != t:
+            self._ref_cache = (t, self.path(t))
+        return self._ref_cache[1]
+
+    def _leader_state(self, t):
+        """Leader position (ENU) and path yaw at t: the leader vehicle, or the reference."""
+        ref = self._reference(t)
+        if self.leader_vehicle >= 0:
+            p = self._true_positions()[self.leader_vehicle]
+        elif ref is not None:
+            p = ref["position"]
+        else:
+            return None, None
+        return p, (ref["yaw"] if ref is not None else 0.0)
+
+    # ------------------------------------------------------------------ sensors
+    def observations(self) -> list:
+        """Every vehicle's Observation at the current time (sensors, noise, rates)."""
+        m, d, w, t = self.model, self.data, self.w, self.time
+        sd = d.sensordata
+        gyro = sd[w.sensor["imu_gyro"]]
+        accel = sd[w.sensor["imu_accelerometer"]]
+        quat = sd[w.sensor["imu_orientation"]]
+        vel_ground = sd[w.sensor["dvl_velocity"]]
+        depth = -sd[w.sensor["depth_position"]][:, 2]
+        pos = self._true_positions()
+        R = d.xmat[w.body].reshape(-1, 3, 3)
+        cur = self.current.velocity(t, pos)
+        vel_water = vel_ground - np.einsum("nji,nj->ni", R, cur)
+        seabed = self.scenario.environment.seabed_depth
+        out = []
+        for i in range(self.n):
+            nz = self.noise[i]
+            rng = self.rng
+            g = gyro[i] + rng.normal(0, nz.gyro_std, 3) if nz.gyro_std else gyro[i].copy()
+            a = accel[i] + rng.normal(0, nz.accel_std, 3) if nz.accel_std else accel[i].copy()
+            q = quat[i].copy()
+            if nz.heading_std:
+                q = _rotate_yaw(q, rng.normal(0, nz.heading_std))
+            z = depth[i] + (rng.normal(0, nz.depth_std) if nz.depth_std else 0.0)
+            if nz.position_rate is None or t - self._last_fix[i] >= 1 / nz.position_rate - 1e-9:
+                self._fix[i] = pos[i] + (rng.normal(0, nz.position_std, 3)
+                                         if nz.position_std else 0.0)
+                self._last_fix[i] = t
+            if nz.dvl_rate is None or t - self._last_dvl[i] >= 1 / nz.dvl_rate - 1e-9:
+                self._dvl[i] = rng.normal(0, nz.dvl_std, 3) if nz.dvl_std else 0.0
+                self._last_dvl[i] = t
+            altitude = pos[i, 2] + seabed if seabed is not None else np.inf
+            vg = vel_ground[i] + self._dvl[i] if altitude < DVL_BOTTOM_LOCK else None
+            s = hydro.state(m, d, w.instance[i])
+            actual = {"rpm": float(s[hydro.RPM]), "fins": s[hydro.FIN][:4].copy(),
+                      "tunnels": s[hydro.TUNNEL][:4].copy()}
+            rpy = frames.euler_zyx(frames.mujoco_to_ned_attitude(q))
+            ref = self._reference(t) if i == self.leader_vehicle else None
+            truth = None
+            if self.ground_truth:
+                truth = {"position": pos[i].copy(), "R": R[i].copy(),
+                         "velocity_world": d.qvel[w.dof_adr[i]:w.dof_adr[i] + 3].copy()}
+            out.append(controllers.Observation(
+                t=t, name=w.names[i], index=i, role=self.roles[i], position=self._fix[i].copy(),
+                depth=float(z), quaternion=q, rpy_ned=rpy, angular_velocity=g, acceleration=a,
+                velocity_water=vel_water[i] + self._dvl[i], velocity_ground=vg,
+                actuators=actual, offset=self.offsets[i], reference=ref, truth=truth))
+        return out
+
+    # ------------------------------------------------------------------ loop
+    def step_control(self) -> bool:
+        """One control period; returns False when the run is over (duration or NaN)."""
+        if self.diverged is not None or self.time >= self.scenario.simulation.duration - 1e-9:
+            return False
+        m, d, w, t = self.model, self.data, self.w, self.time
+        mujoco.mj_forward(m, d)               # sensors and poses at t, not one step stale
+        obs = self.observations()
+        pos = self._true_positions()
+        nodes = pos if not self.virtual else np.vstack([pos, self._reference(t)["position"]])
+        inboxes = self.channel.deliver(t, nodes)
+        self._broadcast(t, obs, nodes)
+        for i, (ctl, o) in enumerate(zip(self.controllers, obs, strict=True)):
+            self._apply(i, ctl(o, inboxes[i]), o)
+        self._record_commands()
+        self.current.step(t)
+        hydro.set_currents(m, d, self.current.velocity(t, pos), self._current_rate(t, pos))
+        mujoco.mj_step(m, d, nstep=self.steps_per_control)
+        self.time = t + self.dt
+        bad = ~np.all(np.isfinite(d.qvel[w.dof_adr[:, None] + np.arange(6)]), axis=1)
+        if bad.any():
+            names = ", ".join(np.array(w.names)[bad])
+            self.diverged = (self.time, names)
+            self.events.append((self.time, f"simulation diverged (NaN): {names}"))
+            return False
+        self._contacts_check()
+        self._record()
+        return True
+
+    def _current_rate(self, t, pos, h=0.1):
+        """Rate of change of the current seen by each moving hull (m/s^2): the field's own
+        rate plus the convective part (v . grad) v_c, by a finite difference along the
+        hull's velocity over ``h`` seconds (zero for uniform fields)."""
+        v = self.data.qvel[self.w.dof_adr[:, None] + np.arange(3)]
+        c0 = self.current.velocity(t, pos)
+        convective = (self.current.velocity(t, pos + v * h) - c0) / h
+        return self.current.rate(t, pos) + convective
+
+    def _broadcast(self, t, obs, nodes):
+        for kind, t_next in self.next_broadcast.items():
+            if t < t_next - 1e-9:
+                continue
+            period = self.scenario.communication.message_types[kind]["period"]
+            self.next_broadcast[kind] = t_next + period
+            for i, ctl in enumerate(self.controllers):
+                self.channel.send(t, i, kind, ctl.broadcast(kind, obs[i]))
+            if self.virtual:
+                ref = self._reference(t)
+                self.channel.send(t, self.n, kind, {"position": ref["position"],
+                                                    "velocity": ref["velocity"],
+                                                    "yaw": ref["yaw"], "time": t})
+
+    def _apply(self, i, cmd, obs):
+        d, idx = self.data, self.ctrl_index[i]
+        if cmd.wrench is not None:
+            if self.allocator is None or self.w.ctrl["tunnel_lateral_fore"][i] < 0:
+                raise MjauvError(f"vehicle {self.w.names[i]}: a body wrench needs the "
+                                 "remus100_hover model")
+            a = self.allocator.allocate(cmd.wrench, surge=float(obs.velocity_water[0]))
+            cmd.rpm, cmd.tunnels = a.rpm, a.tunnels
+        if cmd.rpm is not None:
+            d.ctrl[idx[0]] = cmd.rpm
+        fins = cmd.fins
+        if fins is None and (cmd.rudder is not None or cmd.stern_plane is not None):
+            old = d.ctrl[idx[1:5]]
+            dr = old[0] if cmd.rudder is None else cmd.rudder
+            ds = old[2] if cmd.stern_plane is None else cmd.stern_plane
+            fins = (dr, dr, ds, ds)
+        if fins is not None:
+            d.ctrl[idx[1:5]] = fins
+        if cmd.tunnels is not None:
+            if idx[5] < 0:
+                raise MjauvError(f"vehicle {self.w.names[i]} ({self.scenario.vehicles[i].model})"
+                                 " has no tunnel thrusters")
+            d.ctrl[idx[5:9]] = cmd.tunnels
+        for key, value in cmd.log.items():
+            if key not in self._signals:
+                self._signals[key] = np.full((len(self._log["t"]), self.n), np.nan)
+            self._signals[key][self._k - 1, i] = value   # the row of this period
+
+    def _contacts_check(self):
+        """Hull-hull and hull-seabed contacts, reported once per new pair as events."""
+        d, w = self.data, self.w
+        if d.ncon == 0:
+            return
+        g1, g2 = d.contact.geom1[:d.ncon], d.contact.geom2[:d.ncon]
+        hull_of = {int(g): i for i, g in enumerate(w.hull_geom)}
+        now = set()
+        for a_geom, b_geom in zip(g1.tolist(), g2.tolist(), strict=True):
+            a, b = hull_of.get(a_geom), hull_of.get(b_geom)
+            if a is not None and b is not None:
+                now.add(("hull", min(a, b), max(a, b)))
+            elif (a is not None or b is not None) and w.seabed_geom in (a_geom, b_geom):
+                now.add(("seabed", a if a is not None else b, -1))
+        for kind, a, b in sorted(now - self._contacts):
+            text = (f"collision: {w.names[a]} and {w.names[b]}" if kind == "hull"
+                    else f"collision: {w.names[a]} and the seabed")
+            self.events.append((self.time, text))
+        self._contacts |= now
+
+    def _record(self):
+        """Write row k of the buffers: the state at the start of a control period (the
+        commands row is filled when the period's commands are applied, see step_control)."""
+        d, w, t, k, log = self.data, self.w, self.time, self._k, self._log
+        if k >= len(log["t"]):
+            return
+        pos = self._true_positions()
+        log["t"][k] = t
+        log["position"][k] = pos
+        log["quaternion"][k] = self._quaternions()
+        log["velocity"][k] = d.qvel[w.dof_adr[:, None] + np.arange(3)]
+        adr = self.model.plugin_stateadr[w.instance]
+        log["actual"][k, :, 0] = d.plugin_state[adr + hydro.RPM]
+        for j in range(4):
+            log["actual"][k, :, 1 + j] = d.plugin_state[adr + hydro.FIN.start + j]
+            log["actual"][k, :, 5 + j] = d.plugin_state[adr + hydro.TUNNEL.start + j]
+        log["current"][k] = self.current.velocity(t, pos)
+        ci = self.ctrl_index                      # overwritten once this period's commands apply
+        log["commands"][k] = np.where(ci >= 0, d.ctrl[np.maximum(ci, 0)], 0.0)
+        log["links"][k] = self.channel.links()
+        ref = self._reference(t)
+        log["reference"][k] = ref["position"] if ref is not None else np.nan
+        lp, yaw = self._leader_state(t)
+        log["leader_position"][k] = lp if lp is not None else np.nan
+        log["path_yaw"][k] = yaw if yaw is not None else 0.0
+        self._k = k + 1
+
+    def _record_commands(self):
+        ci, k = self.ctrl_index, self._k - 1
+        self._log["commands"][k] = np.where(ci >= 0, self.data.ctrl[np.maximum(ci, 0)], 0.0)
+
+    def run(self, progress=None) -> Result:
+        """Run to the end; ``progress(t, duration)`` is called every control period."""
+        wall = time.perf_counter()
+        duration = self.scenario.simulation.duration
+        while self.step_control():
+            if progress is not None:
+                progress(self.time, duration)
+        return self.result(time.perf_counter() - wall)
+
+    # ------------------------------------------------------------------ results
+    def series(self) -> dict:
+        """The recorded rows: t (K,), position (K, n, 3), commands (K, n, 9) in the order
+        of COMMANDS, ..., controller signals under 'controller/<name>' (K, n)."""
+        K = self._k
+        out = {k: v[:K].copy() for k, v in self._log.items()}
+        out.update({f"controller/{k}": v[:K].copy() for k, v in self._signals.items()})
+        return out
+
+    def result(self, wall_time: float = float("nan")) -> Result:
+        s = self.series()
+        sc = self.scenario
+        followers = np.array([i for i, r in enumerate(self.roles) if r == "follower"], int)
+        has_leader = sc.leader is not None or self.leader_vehicle >= 0
+        ex = sc.expect
+        met = metrics.compute(s["t"], s["position"], s["leader_position"], s["path_yaw"],
+                              self.offsets, followers if has_leader else np.array([], int),
+                              s["commands"], self.ctrl_limit[0] if self.n else np.ones(9),
+                              settling_band=(ex.settling_band if ex.settling_band is not None
+                                             else ex.formation_error_final))
+        s.update({k: met.pop(k) for k in ("formation_error", "follower_errors") if k in met})
+        if self.leader_vehicle >= 0 and self.path is not None:
+            track = np.linalg.norm(s["position"][:, self.leader_vehicle] - s["reference"], axis=1)
+            s["tracking_error"] = track
+            met["tracking_error_final"] = float(track[s["t"] >= s["t"][-1] - 5.0].max())
+        collisions = [e for e in self.events if e[1].startswith("collision")]
+        met["collisions"] = len(collisions)
+        summary_metrics = {k: _plain(v) for k, v in met.items()
+                           if not isinstance(v, np.ndarray)}
+        expectations = self._expectations(summary_metrics)
+        passed = self.diverged is None and all(e["passed"] for e in expectations.values())
+        sim_time = float(s["t"][-1])
+        per_vehicle = {}
+        for i, name in enumerate(self.w.names):
+            entry = {"role": self.roles[i],
+                     "control_effort": float(met["control_effort"][i]),
+                     "saturation_time": float(met["saturation_time"][i])}
+            if "follower_error_final" in met and i in followers:
+                entry["formation_error_final"] = float(
+                    met["follower_error_final"][list(followers).index(i)])
+            if i == self.leader_vehicle and "tracking_error_final" in met:
+                entry["tracking_error_final"] = met["tracking_error_final"]
+            per_vehicle[name] = entry
+        summary = {
+            "scenario": sc.name,
+            "file": sc.path,
+            "seed": self.seed,
+            "duration": sim_time,
+            "wall_time_s": wall_time,
+            "real_time_factor": sim_time / wall_time if wall_time > 0 else None,
+            "controller": {"name": sc.controller.name, "ground_truth": self.ground_truth},
+            "metrics": summary_metrics,
+            "expectations": expectations,
+            "passed": passed,
+            "channel": self.channel.stats(),
+            "vehicles": per_vehicle,
+            "events": [{"t": round(t, 6), "event": e} for t, e in self.events],
+        }
+        if self.diverged is not None:
+            summary["diverged"] = {"t": self.diverged[0], "vehicles": self.diverged[1]}
+        return Result(summary, s, list(self.events), passed, self.diverged is not None)
+
+    def _expectations(self, met) -> dict:
+        ex = self.scenario.expect
+        out = {}
+
+        def check(key, value, threshold, passed):
+            out[key] = {"value": value, "threshold": threshold, "passed": bool(passed)}
+
+        def at_most(key, metric):
+            thr = getattr(ex, key)
+            if thr is not None:
+                v = met.get(metric, float("nan"))
+                check(key, v, thr, v is not None and np.isfinite(v) and v <= thr)
+
+        at_most("formation_error_final", "formation_error_final")
+        at_most("settling_time", "settling_time")
+        at_most("peak_error_after_settling", "formation_error_max_after_settling")
+        at_most("tracking_error_final", "tracking_error_final")
+        if ex.min_separation is not None:
+            v = met["min_separation"]
+            check("min_separation", v, ex.min_separation, v >= ex.min_separation)
+        if ex.no_collision:
+            check("no_collision", met["collisions"], 0, met["collisions"] == 0)
+        return out
+
+
+def run(scenario, seed=None, duration=None, progress=None) -> Result:
+    """Simulate a scenario (a Scenario or a path to its TOML file) to the end."""
+    import dataclasses
+
+    from mjauv.scenario import load_scenario
+    if isinstance(scenario, (str, bytes)) or hasattr(scenario, "__fspath__"):
+        scenario = load_scenario(scenario)
+    if duration is not None:
+        scenario = dataclasses.replace(
+            scenario, simulation=dataclasses.replace(scenario.simulation, duration=duration))
+    return Simulation(scenario, seed=seed).run(progress)
+
+
+def _rotate_yaw(q, angle):
+    """Quaternion q (body -> world) turned by ``angle`` about world z (heading noise)."""
+    c, s = math.cos(angle / 2), math.sin(angle / 2)
+    w, x, y, z = q
+    return np.array([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w])
+
+
+def _plain(v):
+    if isinstance(v, (np.floating, float)):
+        return float(v)
+    if isinstance(v, (np.integer, int)):
+        return int(v)
+    return v
+
+
+def _folder(path):
+    import os
+    return os.path.dirname(os.path.abspath(path)) if path and not path.startswith("<") else "."

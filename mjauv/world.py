@@ -1,0 +1,138 @@
+"""World builder: one MuJoCo model from a scenario.
+
+Each vehicle's MJCF (mjauv.vehicles, with its coefficient set, fin model and
+perturbations) is attached into an arena with ``MjSpec.attach`` under the prefix
+``<name>/``, so every body, site, actuator and sensor has a unique, readable name
+(``f2/propeller``).  The arena holds the seabed plane and the physics options.
+``World`` is the domain accessor over the compiled model: per-vehicle ids and index
+arrays, so the simulation reads and writes all vehicles with numpy, never by names.
+"""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from mjauv import frames, hydro, vehicles
+from mjauv.errors import MjauvError
+from mjauv.hull import INTEGRATORS
+
+SENSORS = ("imu_accelerometer", "imu_gyro", "imu_orientation", "dvl_velocity",
+           "depth_position")
+
+
+def _vehicle_overrides(v) -> dict:
+    """Absolute overrides plus scale factors applied to the vehicle's coefficient set."""
+    base = {k: float(x) for k, x in vehicles.plugin_config(v.coefficients, v.fin_model).items()
+            if k not in ("fin_model", "current")}
+    out = {k: base[k] * f for k, f in v.scale.items()}
+    out.update(v.overrides)
+    return out
+
+
+@dataclass
+class World:
+    """The compiled model and where each vehicle lives in it."""
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    names: list
+    body: np.ndarray          # (n,) body ids
+    qpos_adr: np.ndarray      # (n,) free-joint qpos address
+    dof_adr: np.ndarray       # (n,) free-joint dof address
+    instance: np.ndarray      # (n,) hydro plugin instance
+    ctrl: dict                # actuator base name -> (n,) ctrl index (-1 if absent)
+    sensor: dict              # sensor base name -> (n, dim) sensordata indices
+    hull_geom: np.ndarray     # (n,) geom id of each hull
+    seabed_geom: int          # -1 without a seabed
+
+    @property
+    def n(self) -> int:
+        return len(self.names)
+
+
+def build(scenario) -> World:
+    """Compile the scenario's arena and vehicles, place them, set initial states."""
+    spec = mujoco.MjSpec()
+    spec.modelname = scenario.name
+    sim = scenario.simulation
+    spec.option.timestep = sim.timestep
+    spec.option.integrator = INTEGRATORS[sim.integrator]
+    spec.option.gravity = [0.0, 0.0, -vehicles.mass_properties()["gravity"]]
+    spec.option.density = 0.0
+    spec.option.magnetic = [0.0, 2.2e-5, -4.2e-5]
+    seabed = scenario.environment.seabed_depth
+    if seabed is not None:
+        spec.worldbody.add_geom(name="seabed", type=mujoco.mjtGeom.mjGEOM_PLANE,
+                                size=[0, 0, 1], pos=[0, 0, -seabed], rgba=[0.5, 0.45, 0.35, 1])
+    meshdir = str(vehicles.vehicle_dir() / "meshes")
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda msg: None)   # attach reports option conflicts
+    caught = warnings.catch_warnings()
+    caught.__enter__()
+    warnings.simplefilter("ignore", UserWarning)
+    try:
+        for v in scenario.vehicles:
+            child = mujoco.MjSpec.from_string(vehicles.vehicle_xml(
+                v.model, v.coefficients, v.fin_model, overrides=_vehicle_overrides(v)))
+            child.meshdir = meshdir
+            R = frames.quat_to_mat(_quat_zyx(v.yaw, v.pitch, v.roll))
+            frame = spec.worldbody.add_frame(pos=list(v.position),
+                                             quat=list(frames.mat_to_quat(R)))
+            spec.attach(child, frame=frame, prefix=f"{v.name}/")
+        spec.dedup_assets()
+        model = spec.compile()
+    except ValueError as e:
+        raise MjauvError(f"{scenario.path}: model: {str(e).splitlines()[0]}") from None
+    finally:
+        mujoco.set_mju_user_warning(previous)
+        caught.__exit__(None, None, None)
+    data = mujoco.MjData(model)
+    world = _index(model, data, scenario)
+    _initial_state(world, scenario)
+    return world
+
+
+def _quat_zyx(yaw, pitch, roll):
+    """Quaternion of yaw about z, then pitch about y, then roll about x (MuJoCo frames)."""
+    cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)
+    cp, sp = np.cos(pitch / 2), np.sin(pitch / 2)
+    cr, sr = np.cos(roll / 2), np.sin(roll / 2)
+    return np.array([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+                     cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy])
+
+
+def _index(model, data, scenario) -> World:
+    def id_of(kind, name):
+        i = mujoco.mj_name2id(model, kind, name)
+        return int(i)
+
+    names = [v.name for v in scenario.vehicles]
+    body = np.array([id_of(mujoco.mjtObj.mjOBJ_BODY, f"{n}/{v.model}")
+                     for n, v in zip(names, scenario.vehicles, strict=True)])
+    jnt = model.body_jntadr[body]
+    ctrl = {}
+    for a in ("propeller",) + vehicles.FINS + vehicles.TUNNELS:
+        ctrl[a] = np.array([id_of(mujoco.mjtObj.mjOBJ_ACTUATOR, f"{n}/{a}") for n in names])
+    sensor = {}
+    for s in SENSORS:
+        ids = [id_of(mujoco.mjtObj.mjOBJ_SENSOR, f"{n}/{s}") for n in names]
+        adr, dim = model.sensor_adr[ids], model.sensor_dim[ids]
+        sensor[s] = adr[:, None] + np.arange(dim[0])[None, :]
+    hull = np.array([id_of(mujoco.mjtObj.mjOBJ_GEOM, f"{n}/hull") for n in names])
+    return World(model, data, names, body, model.jnt_qposadr[jnt], model.jnt_dofadr[jnt],
+                 np.array([int(model.body_plugin[b]) for b in body]), ctrl, sensor, hull,
+                 id_of(mujoco.mjtObj.mjOBJ_GEOM, "seabed"))
+
+
+def _initial_state(world: World, scenario) -> None:
+    m, d = world.model, world.data
+    for i, v in enumerate(scenario.vehicles):
+        R = frames.quat_to_mat(d.qpos[world.qpos_adr[i] + 3:world.qpos_adr[i] + 7])
+        d.qvel[world.dof_adr[i]:world.dof_adr[i] + 3] = R @ np.array([v.speed, 0.0, 0.0])
+        s = hydro.state(m, d, world.instance[i])
+        rpm = v.rpm if v.rpm is not None else 0.0
+        s[hydro.RPM] = rpm
+        d.ctrl[world.ctrl["propeller"][i]] = rpm
+    mujoco.mj_forward(m, d)
