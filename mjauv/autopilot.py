@@ -6,6 +6,7 @@ on numpy arrays, so one call serves a whole fleet.  Run at a fixed control perio
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,7 +16,7 @@ from mjauv.frames import wrap as wrap_angle
 FIN_LIMIT = float(np.radians(13.6))
 
 
-def _clip(x, lo, hi):
+def clamp(x, lo, hi):
     """np.clip, without its overhead for plain floats (one vehicle per call)."""
     if isinstance(x, float):
         return lo if x < lo else hi if x > hi else x
@@ -38,15 +39,15 @@ class DepthAutopilot:
         self._integral = 0.0
 
     def __call__(self, depth_cmd, depth, pitch, pitch_rate, dt):
-        """Stern-plane angle (rad) from depth (m, positive down), pitch (rad), q (rad/s)."""
-        e = np.asarray(depth_cmd) - np.asarray(depth)      # > 0: must go deeper
+        """Stern-plane angle (rad) from depth (m, positive down), pitch (rad), q (rad/s);
+        floats for one vehicle or numpy arrays for a fleet."""
+        e = depth_cmd - depth                                # > 0: must go deeper
         limit = self.pitch_max / max(self.ki_depth, 1e-9)    # anti-windup
-        self._integral = _clip(self._integral + e * dt, -limit, limit)
-        pitch_cmd = -_clip(self.k_depth * e + self.ki_depth * self._integral,
+        self._integral = clamp(self._integral + e * dt, -limit, limit)
+        pitch_cmd = -clamp(self.k_depth * e + self.ki_depth * self._integral,
                              -self.pitch_max, self.pitch_max)  # nose down to dive
-        ds = (self.k_pitch * (np.asarray(pitch) - pitch_cmd)
-              + self.k_pitch_rate * np.asarray(pitch_rate))
-        return _clip(ds, -FIN_LIMIT, FIN_LIMIT)
+        ds = self.k_pitch * (pitch - pitch_cmd) + self.k_pitch_rate * pitch_rate
+        return clamp(ds, -FIN_LIMIT, FIN_LIMIT)
 
 
 @dataclass
@@ -62,11 +63,11 @@ class HeadingAutopilot:
 
     def __call__(self, heading_cmd, heading, yaw_rate, dt):
         """Rudder angle (rad); positive rudder turns to port (reduces heading)."""
-        e = wrap_angle(np.asarray(heading_cmd) - np.asarray(heading))  # > 0: turn starboard
-        self._integral = _clip(self._integral + e * dt, -1.0, 1.0)
-        dr = (-(self.k_heading * e + self.ki_heading * self._integral)
-              + self.k_yaw_rate * np.asarray(yaw_rate))
-        return _clip(dr, -FIN_LIMIT, FIN_LIMIT)
+        e = heading_cmd - heading                              # > 0: turn starboard
+        e = (e + math.pi) % (2 * math.pi) - math.pi if isinstance(e, float) else wrap_angle(e)
+        self._integral = clamp(self._integral + e * dt, -1.0, 1.0)
+        dr = -(self.k_heading * e + self.ki_heading * self._integral) + self.k_yaw_rate * yaw_rate
+        return clamp(dr, -FIN_LIMIT, FIN_LIMIT)
 
 
 @dataclass
@@ -97,13 +98,13 @@ class StationKeeper:
             self._integral_attitude = np.zeros(3)
         ki = np.asarray(self.ki)
         limit = self.integral_limit / np.maximum(ki, 1e-9)  # anti-windup, per axis
-        self._integral = _clip(self._integral + e * dt, -limit, limit)
+        self._integral = clamp(self._integral + e * dt, -limit, limit)
         force = np.asarray(self.kp) * e - np.asarray(self.kd) * np.asarray(velocity_flu) \
             + ki * self._integral
         E = target_R.T @ R - R.T @ target_R                   # 2 * skew(e_R)
         e_R = 0.5 * np.array([E[2, 1], E[0, 2], E[1, 0]])
         lim = self.integral_limit / max(self.ki_attitude, 1e-9)
-        self._integral_attitude = _clip(self._integral_attitude + e_R * dt, -lim, lim)
+        self._integral_attitude = clamp(self._integral_attitude + e_R * dt, -lim, lim)
         torque = -self.kp_attitude * e_R - self.kd_attitude * np.asarray(omega_flu) \
             - self.ki_attitude * self._integral_attitude
         torque[0] = 0.0

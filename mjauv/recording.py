@@ -75,7 +75,7 @@ def write_run(result, scenario, path: str) -> None:
     t = s["t"]
     times = [rr.TimeColumn("time", duration=t)]
     names = [v.name for v in scenario.vehicles]
-    hull_mesh = str(vehicles.vehicle_dir() / "meshes" / "hull.stl")
+    hull_mesh = str(vehicles.vehicle_dir() / "meshes" / "hull_low.stl")  # 900 triangles
     with recording(path, "mjauv") as rec:
         rec.send_blueprint(rrb.Blueprint(rrb.Horizontal(
             rrb.Spatial3DView(origin="/world", name="fleet"),
@@ -106,16 +106,13 @@ def write_run(result, scenario, path: str) -> None:
                                                             colors=[[60, 200, 60]]), static=True)
             rec.send_columns("world/reference/point", indexes=times,
                              columns=rr.Points3D.columns(positions=s["reference"]))
-        # acoustic links: the pairs that delivered in each control period
+        # acoustic links: the pairs that delivered in each control period (vehicle to vehicle)
         pos = s["position"]
-        strips, lengths = [], []
-        for k in range(len(t)):
-            a, b = np.nonzero(s["links"][k])
-            ok = (a < len(names)) & (b < len(names))
-            strips += [np.stack([pos[k, i], pos[k, j]]) for i, j in zip(a[ok], b[ok],
-                                                                         strict=True)]
-            lengths.append(int(ok.sum()))
-        if strips:
+        n = len(names)
+        k, a, b = np.nonzero(s["links"][:, :n, :n])
+        if len(k):
+            strips = np.stack([pos[k, a], pos[k, b]], axis=1)          # (links, 2, 3)
+            lengths = np.bincount(k, minlength=len(t)).tolist()
             rec.send_columns("world/links", indexes=times,
                              columns=rr.LineStrips3D.columns(strips=strips).partition(lengths))
         rec.send_columns("world/current", indexes=times, columns=rr.Arrows3D.columns(

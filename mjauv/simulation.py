@@ -10,7 +10,6 @@ with their limits; the buffers record the period.  Then MuJoCo steps the physics
 """
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -102,6 +101,8 @@ class Simulation:
         self.ctrl_limit = np.where(self.ctrl_index >= 0,
                                    np.abs(rng[np.maximum(self.ctrl_index, 0), 1]), 1.0)
         self.noise = [v.noise for v in vs]
+        self._noise_std, self._noise_period = self._noise_arrays()
+        self._cur = np.zeros((n, 3))
         self._last_fix = np.full(n, -np.inf)
         self._last_dvl = np.full(n, -np.inf)
         self._fix = self._true_positions().copy()
@@ -118,6 +119,10 @@ class Simulation:
                      "links": np.zeros((K, nodes, nodes), bool), "reference": np.zeros((K, 3)),
                      "leader_position": np.zeros((K, 3)), "path_yaw": np.zeros(K)}
         self._signals: dict[str, np.ndarray] = {}   # controller log entries, (K, n)
+        self._lin_dofs = self.w.dof_adr[:, None] + np.arange(3)
+        adr = self.model.plugin_stateadr[self.w.instance][:, None]   # rpm, fins, tunnels
+        self._actuator_state = adr + np.concatenate([[hydro.RPM], hydro.FIN.start + np.arange(4),
+                                                     hydro.TUNNEL.start + np.arange(4)])
         self._k = 0                                  # rows recorded
         self.diverged = None
         self._record()
@@ -150,53 +155,69 @@ class Simulation:
         return p, (ref["yaw"] if ref is not None else 0.0)
 
     # ------------------------------------------------------------------ sensors
+    def _noise_arrays(self):
+        """Per-vehicle noise settings as arrays (std devs, update periods; 0 = every period)."""
+        nz = self.noise
+        std = {k: np.array([getattr(x, k) for x in nz], float)
+               for k in ("gyro_std", "accel_std", "depth_std", "heading_std", "dvl_std",
+                         "position_std")}
+        period = {k: np.array([0.0 if getattr(x, k) is None else 1.0 / getattr(x, k)
+                               for x in nz]) for k in ("dvl_rate", "position_rate")}
+        return std, period
+
     def observations(self) -> list:
-        """Every vehicle's Observation at the current time (sensors, noise, rates)."""
-        m, d, w, t = self.model, self.data, self.w, self.time
+        """Every vehicle's Observation at the current time (sensors, noise, rates).
+
+        All vehicles at once with numpy; only the Observation objects are per vehicle.
+        """
+        m, d, w, t, n, rng = self.model, self.data, self.w, self.time, self.n, self.rng
+        std, period = self._noise_std, self._noise_period
         sd = d.sensordata
-        gyro = sd[w.sensor["imu_gyro"]]
-        accel = sd[w.sensor["imu_accelerometer"]]
-        quat = sd[w.sensor["imu_orientation"]]
+        gyro = sd[w.sensor["imu_gyro"]] + rng.normal(size=(n, 3)) * std["gyro_std"][:, None]
+        accel = (sd[w.sensor["imu_accelerometer"]]
+                 + rng.normal(size=(n, 3)) * std["accel_std"][:, None])
+        quat = _rotate_yaw(sd[w.sensor["imu_orientation"]],
+                           rng.normal(size=n) * std["heading_std"])
         vel_ground = sd[w.sensor["dvl_velocity"]]
-        depth = -sd[w.sensor["depth_position"]][:, 2]
+        depth = -sd[w.sensor["depth_position"]][:, 2] + rng.normal(size=n) * std["depth_std"]
         pos = self._true_positions()
+        fix_due = t - self._last_fix >= period["position_rate"] - 1e-9
+        self._fix[fix_due] = (pos + rng.normal(size=(n, 3))
+                              * std["position_std"][:, None])[fix_due]
+        self._last_fix[fix_due] = t
+        dvl_due = t - self._last_dvl >= period["dvl_rate"] - 1e-9
+        self._dvl[dvl_due] = (rng.normal(size=(n, 3)) * std["dvl_std"][:, None])[dvl_due]
+        self._last_dvl[dvl_due] = t
         R = d.xmat[w.body].reshape(-1, 3, 3)
-        cur = self.current.velocity(t, pos)
-        vel_water = vel_ground - np.einsum("nji,nj->ni", R, cur)
+        vel_water = vel_ground - np.einsum("nji,nj->ni", R, self._cur) + self._dvl
         seabed = self.scenario.environment.seabed_depth
+        lock = (pos[:, 2] + seabed < DVL_BOTTOM_LOCK) if seabed is not None else np.zeros(n, bool)
+        vel_ground = vel_ground + self._dvl
+        R_ned = frames.P_WORLD @ _quats_to_mats(quat) @ frames.T_BODY
+        rpy = np.stack([np.arctan2(R_ned[:, 2, 1], R_ned[:, 2, 2]),
+                        -np.arcsin(np.clip(R_ned[:, 2, 0], -1.0, 1.0)),
+                        np.arctan2(R_ned[:, 1, 0], R_ned[:, 0, 0])], axis=1)
+        adr = m.plugin_stateadr[w.instance]
+        ps = d.plugin_state
+        rpm = ps[adr + hydro.RPM]
+        fins = ps[adr[:, None] + hydro.FIN.start + np.arange(4)]
+        tunnels = ps[adr[:, None] + hydro.TUNNEL.start + np.arange(4)]
+        fix = self._fix.copy()
         out = []
-        for i in range(self.n):
-            nz = self.noise[i]
-            rng = self.rng
-            g = gyro[i] + rng.normal(0, nz.gyro_std, 3) if nz.gyro_std else gyro[i].copy()
-            a = accel[i] + rng.normal(0, nz.accel_std, 3) if nz.accel_std else accel[i].copy()
-            q = quat[i].copy()
-            if nz.heading_std:
-                q = _rotate_yaw(q, rng.normal(0, nz.heading_std))
-            z = depth[i] + (rng.normal(0, nz.depth_std) if nz.depth_std else 0.0)
-            if nz.position_rate is None or t - self._last_fix[i] >= 1 / nz.position_rate - 1e-9:
-                self._fix[i] = pos[i] + (rng.normal(0, nz.position_std, 3)
-                                         if nz.position_std else 0.0)
-                self._last_fix[i] = t
-            if nz.dvl_rate is None or t - self._last_dvl[i] >= 1 / nz.dvl_rate - 1e-9:
-                self._dvl[i] = rng.normal(0, nz.dvl_std, 3) if nz.dvl_std else 0.0
-                self._last_dvl[i] = t
-            altitude = pos[i, 2] + seabed if seabed is not None else np.inf
-            vg = vel_ground[i] + self._dvl[i] if altitude < DVL_BOTTOM_LOCK else None
-            s = hydro.state(m, d, w.instance[i])
-            actual = {"rpm": float(s[hydro.RPM]), "fins": s[hydro.FIN][:4].copy(),
-                      "tunnels": s[hydro.TUNNEL][:4].copy()}
-            rpy = frames.euler_zyx(frames.mujoco_to_ned_attitude(q))
-            ref = self._reference(t) if i == self.leader_vehicle else None
+        for i in range(n):
             truth = None
             if self.ground_truth:
-                truth = {"position": pos[i].copy(), "R": R[i].copy(),
+                truth = {"position": pos[i], "R": R[i].copy(),
                          "velocity_world": d.qvel[w.dof_adr[i]:w.dof_adr[i] + 3].copy()}
             out.append(controllers.Observation(
-                t=t, name=w.names[i], index=i, role=self.roles[i], position=self._fix[i].copy(),
-                depth=float(z), quaternion=q, rpy_ned=rpy, angular_velocity=g, acceleration=a,
-                velocity_water=vel_water[i] + self._dvl[i], velocity_ground=vg,
-                actuators=actual, offset=self.offsets[i], reference=ref, truth=truth))
+                t=t, name=w.names[i], index=i, role=self.roles[i], position=fix[i],
+                depth=float(depth[i]), quaternion=quat[i], rpy_ned=rpy[i],
+                angular_velocity=gyro[i], acceleration=accel[i], velocity_water=vel_water[i],
+                velocity_ground=vel_ground[i] if lock[i] else None,
+                actuators={"rpm": float(rpm[i]), "fins": fins[i], "tunnels": tunnels[i]},
+                offset=self.offsets[i],
+                reference=self._reference(t) if i == self.leader_vehicle else None,
+                truth=truth))
         return out
 
     # ------------------------------------------------------------------ loop
@@ -206,19 +227,20 @@ class Simulation:
             return False
         m, d, w, t = self.model, self.data, self.w, self.time
         mujoco.mj_forward(m, d)               # sensors and poses at t, not one step stale
-        obs = self.observations()
         pos = self._true_positions()
+        self.current.step(t)
+        self._cur = self.current.velocity(t, pos)
+        obs = self.observations()
         nodes = pos if not self.virtual else np.vstack([pos, self._reference(t)["position"]])
         inboxes = self.channel.deliver(t, nodes)
         self._broadcast(t, obs, nodes)
         for i, (ctl, o) in enumerate(zip(self.controllers, obs, strict=True)):
             self._apply(i, ctl(o, inboxes[i]), o)
         self._record_commands()
-        self.current.step(t)
-        hydro.set_currents(m, d, self.current.velocity(t, pos), self._current_rate(t, pos))
+        hydro.set_currents(m, d, self._cur, self._current_rate(t, pos))
         mujoco.mj_step(m, d, nstep=self.steps_per_control)
         self.time = t + self.dt
-        bad = ~np.all(np.isfinite(d.qvel[w.dof_adr[:, None] + np.arange(6)]), axis=1)
+        bad = ~np.all(np.isfinite(d.qvel[self._lin_dofs]), axis=1)
         if bad.any():
             names = ", ".join(np.array(w.names)[bad])
             self.diverged = (self.time, names)
@@ -232,9 +254,8 @@ class Simulation:
         """Rate of change of the current seen by each moving hull (m/s^2): the field's own
         rate plus the convective part (v . grad) v_c, by a finite difference along the
         hull's velocity over ``h`` seconds (zero for uniform fields)."""
-        v = self.data.qvel[self.w.dof_adr[:, None] + np.arange(3)]
-        c0 = self.current.velocity(t, pos)
-        convective = (self.current.velocity(t, pos + v * h) - c0) / h
+        v = self.data.qvel[self._lin_dofs]
+        convective = (self.current.velocity(t, pos + v * h) - self._cur) / h
         return self.current.rate(t, pos) + convective
 
     def _broadcast(self, t, obs, nodes):
@@ -305,17 +326,12 @@ class Simulation:
         d, w, t, k, log = self.data, self.w, self.time, self._k, self._log
         if k >= len(log["t"]):
             return
-        pos = self._true_positions()
         log["t"][k] = t
-        log["position"][k] = pos
-        log["quaternion"][k] = self._quaternions()
-        log["velocity"][k] = d.qvel[w.dof_adr[:, None] + np.arange(3)]
-        adr = self.model.plugin_stateadr[w.instance]
-        log["actual"][k, :, 0] = d.plugin_state[adr + hydro.RPM]
-        for j in range(4):
-            log["actual"][k, :, 1 + j] = d.plugin_state[adr + hydro.FIN.start + j]
-            log["actual"][k, :, 5 + j] = d.plugin_state[adr + hydro.TUNNEL.start + j]
-        log["current"][k] = self.current.velocity(t, pos)
+        log["position"][k] = d.xpos[w.body]
+        log["quaternion"][k] = d.xquat[w.body]
+        log["velocity"][k] = d.qvel[self._lin_dofs]
+        log["actual"][k] = d.plugin_state[self._actuator_state]
+        log["current"][k] = self._cur
         ci = self.ctrl_index                      # overwritten once this period's commands apply
         log["commands"][k] = np.where(ci >= 0, d.ctrl[np.maximum(ci, 0)], 0.0)
         log["links"][k] = self.channel.links()
@@ -440,10 +456,21 @@ def run(scenario, seed=None, duration=None, progress=None) -> Result:
 
 
 def _rotate_yaw(q, angle):
-    """Quaternion q (body -> world) turned by ``angle`` about world z (heading noise)."""
-    c, s = math.cos(angle / 2), math.sin(angle / 2)
-    w, x, y, z = q
-    return np.array([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w])
+    """Quaternions q (n, 4; body -> world) turned by ``angle`` (n,) about world z."""
+    c, s = np.cos(angle / 2), np.sin(angle / 2)
+    w, x, y, z = q.T
+    return np.stack([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w], axis=1)
+
+
+def _quats_to_mats(q):
+    """Rotation matrices (n, 3, 3) of unit quaternions (n, 4), w x y z."""
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], axis=1)
 
 
 def _plain(v):

@@ -14,9 +14,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from mjauv.autopilot import DepthAutopilot, HeadingAutopilot
+from mjauv.autopilot import DepthAutopilot, HeadingAutopilot, clamp
 from mjauv.controllers import Command, Controller, Observation, register
 
 
@@ -48,7 +46,8 @@ class LeaderFollowerLOS(Controller):
         """Slot position, its velocity and the path yaw (ENU) for this vehicle, or None."""
         if obs.reference is not None:                           # the leader itself
             ref = obs.reference
-            return ref["position"], ref["velocity"], ref["yaw"]
+            return (tuple(float(x) for x in ref["position"]),
+                    tuple(float(x) for x in ref["velocity"]), float(ref["yaw"]))
         for msg in inbox:                                      # in arrival order
             if msg.kind == "state" and (self.leader is None
                                         or msg.send_time >= self.leader["time"]):
@@ -57,47 +56,44 @@ class LeaderFollowerLOS(Controller):
         if self.leader is None or obs.t - self.leader["time"] > self.gains["leader_timeout"]:
             return None
         age = obs.t - self.leader["time"]
-        v = np.asarray(self.leader["velocity"], float)
-        p = np.asarray(self.leader["position"], float) + v * age
+        vx, vy, vz = (float(x) for x in self.leader["velocity"])
+        px, py, pz = (float(x) for x in self.leader["position"])
         # the formation frame turns with the leader's course, not its heading: in a cross
         # current the hull crabs, and a slot rotated by the heading would be off by the drift
-        yaw = (math.atan2(v[1], v[0]) if np.hypot(v[0], v[1]) > 0.2
-               else float(self.leader["yaw"]))
+        yaw = math.atan2(vy, vx) if math.hypot(vx, vy) > 0.2 else float(self.leader["yaw"])
         c, s = math.cos(yaw), math.sin(yaw)
-        dx, dy, dz = obs.offset
-        slot = p + np.array([c * dx - s * dy, s * dx + c * dy, dz])
-        return slot, v, yaw
+        dx, dy, dz = (float(x) for x in obs.offset)
+        slot = (px + vx * age + c * dx - s * dy, py + vy * age + s * dx + c * dy,
+                pz + vz * age + dz)
+        return slot, (vx, vy, vz), yaw
 
     def __call__(self, obs: Observation, inbox) -> Command:
         g = self.gains
-        roll, pitch, heading = obs.rpy_ned
-        w = obs.angular_velocity                       # FLU: q_frd = -w_y, r_frd = -w_z
+        roll, pitch, heading = (float(x) for x in obs.rpy_ned)
+        w = obs.angular_velocity.tolist()              # FLU: q_frd = -w_y, r_frd = -w_z
         target = self._target(obs, inbox)
         u = float(obs.velocity_water[0])
         if target is None:                             # no leader yet: hold course and depth
             speed_cmd, yaw_cmd, depth_cmd = max(u, g["speed_min"]), None, obs.depth
         else:
             slot, v, path_yaw = target
-            speed_ref = float(np.linalg.norm(v[:2]))
+            speed_ref = math.hypot(v[0], v[1])
             c, s = math.cos(path_yaw), math.sin(path_yaw)
-            e = obs.position[:2] - slot[:2]
-            along, cross = -(c * e[0] + s * e[1]), -s * e[0] + c * e[1]   # along: slot ahead
-            lim = g["cross_integral_max"]
+            ex, ey = float(obs.position[0]) - slot[0], float(obs.position[1]) - slot[1]
+            along, cross = -(c * ex + s * ey), -s * ex + c * ey   # along > 0: slot ahead
             if g["ki_cross"] > 0:
-                self.cross_integral = float(np.clip(
-                    self.cross_integral + cross * self.dt, -lim / g["ki_cross"],
-                    lim / g["ki_cross"]))
+                lim = g["cross_integral_max"] / g["ki_cross"]
+                self.cross_integral = clamp(self.cross_integral + cross * self.dt, -lim, lim)
             yaw_cmd = path_yaw - math.atan2(cross + g["ki_cross"] * self.cross_integral,
                                             g["lookahead"])
-            speed_cmd = float(np.clip(speed_ref + g["k_along"] * along,
-                                      g["speed_min"], g["speed_max"]))
-            depth_cmd = -float(slot[2])
+            speed_cmd = clamp(speed_ref + g["k_along"] * along, g["speed_min"], g["speed_max"])
+            depth_cmd = -slot[2]
         e = speed_cmd - u
-        self.speed_integral = float(np.clip(self.speed_integral + e * self.dt, -5.0, 5.0))
+        self.speed_integral = clamp(self.speed_integral + e * self.dt, -5.0, 5.0)
         rpm = (g["rpm_per_speed"] * speed_cmd + g["k_speed"] * e
                + g["ki_speed"] * self.speed_integral)
         heading_cmd = heading if yaw_cmd is None else math.pi / 2 - yaw_cmd
-        rudder = float(self.heading_ap(heading_cmd, heading, -w[2], self.dt))
-        stern = float(self.depth_ap(depth_cmd, obs.depth, pitch, -w[1], self.dt))
+        rudder = self.heading_ap(heading_cmd, heading, -w[2], self.dt)
+        stern = self.depth_ap(depth_cmd, obs.depth, pitch, -w[1], self.dt)
         return Command(rpm=rpm, rudder=rudder, stern_plane=stern,
                        log={"speed_cmd": speed_cmd, "depth_cmd": depth_cmd})

@@ -168,7 +168,12 @@ def write_stl(path, verts, faces):
 def main():
     out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "meshes")
     os.makedirs(out, exist_ok=True)
-    for name, make in (("hull", hull), ("fin", fin), ("propeller", propeller)):
+    def hull_low():
+        """A coarse hull (about 900 triangles) for recordings of large fleets."""
+        return hull(n_nose=10, n_mid=2, n_tail=16, n_around=16)
+
+    for name, make in (("hull", hull), ("hull_low", hull_low), ("fin", fin),
+                       ("propeller", propeller)):
         verts, faces = make()
         check_closed(faces)
         vol, cen, area = mass_props(verts, faces)
