@@ -2,9 +2,11 @@
 
 Each vehicle follows a moving target point: the leader its reference path point, a
 follower its slot (the leader's position plus its formation offset rotated by the
-leader's yaw), dead-reckoned from the last delivered message (stamped with its send time)
-to now.  Integral line-of-sight guidance (Borhaug, Pavlov & Pettersen 2008; Fossen 2021,
-Sec. 12.5) in the target's path frame gives the heading command,
+leader's course), dead-reckoned from the last delivered message (stamped with its send
+time) to now at the leader's speed and course rate (estimated from successive messages),
+so slots on a curved path move on their own, wider or tighter, arcs.  Integral
+line-of-sight guidance (Borhaug, Pavlov & Pettersen 2008; Fossen 2021, Sec. 12.5) in the
+target's path frame gives the heading command,
     yaw_d = path_yaw - atan((e_cross + k_i * integral(e_cross)) / delta),
 so a steady cross current leaves no cross-track error; the speed command is the
 target's speed plus ``k_along`` times the along-track error.  Speed, heading and depth
@@ -32,6 +34,7 @@ class LeaderFollowerLOS(Controller):
         "k_speed": 600.0,        # rpm per m/s of speed error
         "ki_speed": 60.0,        # rpm per m of integrated speed error
         "leader_timeout": 10.0,  # s without a leader message before holding course
+        "turn_rate_filter": 3.0,  # s, time constant of the leader turn-rate estimate
     }
 
     def __init__(self, vehicle, gains, scenario):
@@ -41,6 +44,7 @@ class LeaderFollowerLOS(Controller):
         self.leader = None       # latest leader message payload
         self.speed_integral = 0.0
         self.cross_integral = 0.0
+        self.turn_rate = 0.0     # estimated leader course rate (rad/s)
 
     def _target(self, obs: Observation, inbox):
         """Slot position, its velocity and the path yaw (ENU) for this vehicle, or None."""
@@ -49,23 +53,46 @@ class LeaderFollowerLOS(Controller):
             return (tuple(float(x) for x in ref["position"]),
                     tuple(float(x) for x in ref["velocity"]), float(ref["yaw"]))
         for msg in inbox:                                      # in arrival order
-            if msg.kind == "state" and (self.leader is None
-                                        or msg.send_time >= self.leader["time"]):
-                if msg.sender == self.vehicle.leader_index:
-                    self.leader = msg.payload
+            if (msg.kind == "state" and msg.sender == self.vehicle.leader_index
+                    and (self.leader is None or msg.send_time > self.leader["time"])):
+                self._update_turn_rate(msg.payload)
+                self.leader = msg.payload
         if self.leader is None or obs.t - self.leader["time"] > self.gains["leader_timeout"]:
             return None
+        # dead reckoning from the message's send time to now, at constant speed and turn rate
         age = obs.t - self.leader["time"]
         vx, vy, vz = (float(x) for x in self.leader["velocity"])
         px, py, pz = (float(x) for x in self.leader["position"])
         # the formation frame turns with the leader's course, not its heading: in a cross
         # current the hull crabs, and a slot rotated by the heading would be off by the drift
-        yaw = math.atan2(vy, vx) if math.hypot(vx, vy) > 0.2 else float(self.leader["yaw"])
+        course = math.atan2(vy, vx) if math.hypot(vx, vy) > 0.2 else float(self.leader["yaw"])
+        speed, omega = math.hypot(vx, vy), self.turn_rate
+        yaw = course + omega * age
+        if abs(omega) > 1e-6:
+            px += speed / omega * (math.sin(yaw) - math.sin(course))
+            py -= speed / omega * (math.cos(yaw) - math.cos(course))
+        else:
+            px, py = px + vx * age, py + vy * age
+        pz += vz * age
         c, s = math.cos(yaw), math.sin(yaw)
         dx, dy, dz = (float(x) for x in obs.offset)
-        slot = (px + vx * age + c * dx - s * dy, py + vy * age + s * dx + c * dy,
-                pz + vz * age + dz)
-        return slot, (vx, vy, vz), yaw
+        ox, oy = c * dx - s * dy, s * dx + c * dy               # offset in the world
+        slot = (px + ox, py + oy, pz + dz)
+        v_slot = (speed * c - omega * oy, speed * s + omega * ox, vz)
+        return slot, v_slot, math.atan2(v_slot[1], v_slot[0])
+
+    def _update_turn_rate(self, payload):
+        """Leader course rate (rad/s) from successive messages, low-pass filtered."""
+        if self.leader is None:
+            return
+        dt = payload["time"] - self.leader["time"]
+        v0, v1 = self.leader["velocity"], payload["velocity"]
+        if dt <= 0 or math.hypot(v0[0], v0[1]) < 0.2 or math.hypot(v1[0], v1[1]) < 0.2:
+            return
+        d = math.atan2(v1[1], v1[0]) - math.atan2(v0[1], v0[0])
+        d = (d + math.pi) % (2 * math.pi) - math.pi
+        a = min(1.0, dt / self.gains["turn_rate_filter"])
+        self.turn_rate += a * (d / dt - self.turn_rate)
 
     def __call__(self, obs: Observation, inbox) -> Command:
         g = self.gains
