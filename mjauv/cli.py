@@ -172,7 +172,7 @@ def _run_scenario(args) -> int:
     if args.summary:
         tmp = args.summary + ".part"
         with open(tmp, "w") as f:
-            json.dump(result.summary, f, indent=2, default=_json_default)
+            json.dump(result.summary, f, indent=2, default=_json_default, allow_nan=False)
         os.replace(tmp, args.summary)
     _print_summary(result)
     return 0 if result.passed else 1
@@ -197,7 +197,8 @@ def _print_summary(result):
                         "min_separation", "collisions") if k in m]
     for k in keys:
         v = m[k]
-        print(f"  {k:<36} {v:10.3f}" if isinstance(v, float) else f"  {k:<36} {v:>10}")
+        shown = f"{v:10.3f}" if isinstance(v, float) else f"{'-' if v is None else v!s:>10}"
+        print(f"  {k:<36} {shown}")
     ch = s["channel"]
     print(f"  {'broadcasts; link deliveries / drops':<36} {ch['sent']}; {ch['delivered']} / "
           f"{sum(ch['dropped'].values())}")
@@ -205,7 +206,9 @@ def _print_summary(result):
         print("  expectations:")
         for k, e in s["expectations"].items():
             mark = "ok  " if e["passed"] else "FAIL"
-            print(f"    {mark} {k:<32} {e['value']!s:>12} (threshold {e['threshold']})")
+            v = e["value"]
+            shown = f"{v:12.4g}" if isinstance(v, float) else f"{'-' if v is None else v!s:>12}"
+            print(f"    {mark} {k:<32} {shown} (threshold {e['threshold']})")
     for ev in s["events"]:
         print(f"  event t = {ev['t']:.2f} s: {ev['event']}")
     print("passed" if result.passed else "FAILED")

@@ -35,6 +35,7 @@ class Hull:
                                          overrides=overrides)
         self.model.opt.timestep = timestep
         self.model.opt.integrator = INTEGRATORS[integrator]
+        self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
         self.data = mujoco.MjData(self.model)
         self.instance = hydro.instances(self.model)[0]
         self._act = {mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, i): i

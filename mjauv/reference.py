@@ -8,7 +8,9 @@ matrix form in NED/FRD with a quaternion attitude, the added mass on the left-ha
 
 integrated with scipy's solve_ivp, actuator servos and motors as ODE states.
 nu_r = nu - nu_c is the velocity relative to a constant current; a_c = w x v_c (the
-current seen turning in the body frame).
+current seen turning in the body frame).  (The plugin also takes time-varying and spatial
+currents, with the Froude-Krylov force rho V Dv_c/Dt; the reference model is for constant
+currents, where that force vanishes.)
 
 State vector x: p_ned(3), q_ned_frd(4: w x y z), nu(6: u v w p q r, FRD), fin angles(4),
 propeller rpm(1), tunnel thrusts(4).  Commands: fin angles (rad, fin order

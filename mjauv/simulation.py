@@ -102,14 +102,15 @@ class Simulation:
                                    np.abs(rng[np.maximum(self.ctrl_index, 0), 1]), 1.0)
         self.noise = [v.noise for v in vs]
         self._noise_std, self._noise_period = self._noise_arrays()
-        self._cur = np.zeros((n, 3))
-        self._last_fix = np.full(n, -np.inf)
-        self._last_dvl = np.full(n, -np.inf)
+        self._cur, self._cur_time = np.zeros((n, 3)), None
+        self._next_fix = np.zeros(n)      # time of each vehicle's next position fix (s)
+        self._next_dvl = np.zeros(n)
         self._fix = self._true_positions().copy()
         self._dvl = np.zeros((n, 3))
         self.events: list[tuple[float, str]] = []
         self._contacts: set = set()
         self.time = 0.0
+        self._period = 0
         K = int(round(sim.duration / self.dt)) + 1
         nodes = len(names)
         self._log = {"t": np.zeros(K), "position": np.zeros((K, n, 3)),
@@ -120,6 +121,7 @@ class Simulation:
                      "leader_position": np.zeros((K, 3)), "path_yaw": np.zeros(K)}
         self._signals: dict[str, np.ndarray] = {}   # controller log entries, (K, n)
         self._lin_dofs = self.w.dof_adr[:, None] + np.arange(3)
+        self._qpos_rows = self.w.qpos_adr[:, None] + np.arange(7)
         adr = self.model.plugin_stateadr[self.w.instance][:, None]   # rpm, fins, tunnels
         self._actuator_state = adr + np.concatenate([[hydro.RPM], hydro.FIN.start + np.arange(4),
                                                      hydro.TUNNEL.start + np.arange(4)])
@@ -147,7 +149,8 @@ class Simulation:
         """Leader position (ENU) and path yaw at t: the leader vehicle, or the reference."""
         ref = self._reference(t)
         if self.leader_vehicle >= 0:
-            p = self._true_positions()[self.leader_vehicle]
+            a = self.w.qpos_adr[self.leader_vehicle]
+            p = self.data.qpos[a:a + 3].copy()
         elif ref is not None:
             p = ref["position"]
         else:
@@ -181,13 +184,19 @@ class Simulation:
         vel_ground = sd[w.sensor["dvl_velocity"]]
         depth = -sd[w.sensor["depth_position"]][:, 2] + rng.normal(size=n) * std["depth_std"]
         pos = self._true_positions()
-        fix_due = t - self._last_fix >= period["position_rate"] - 1e-9
+        # slower sensors update on their own schedule (held in between); a reading is due
+        # in the first control period at or after its scheduled time
+        fix_due = t >= self._next_fix - 1e-9
         self._fix[fix_due] = (pos + rng.normal(size=(n, 3))
                               * std["position_std"][:, None])[fix_due]
-        self._last_fix[fix_due] = t
-        dvl_due = t - self._last_dvl >= period["dvl_rate"] - 1e-9
+        self._next_fix[fix_due] += np.maximum(period["position_rate"][fix_due], 1e-12)
+        self._next_fix[fix_due & (period["position_rate"] == 0)] = t   # every period
+        dvl_due = t >= self._next_dvl - 1e-9
         self._dvl[dvl_due] = (rng.normal(size=(n, 3)) * std["dvl_std"][:, None])[dvl_due]
-        self._last_dvl[dvl_due] = t
+        self._next_dvl[dvl_due] += np.maximum(period["dvl_rate"][dvl_due], 1e-12)
+        self._next_dvl[dvl_due & (period["dvl_rate"] == 0)] = t
+        if self._cur_time != t:                 # called from a notebook between periods
+            self._cur, self._cur_time = self.current.velocity(t, pos), t
         R = d.xmat[w.body].reshape(-1, 3, 3)
         vel_water = vel_ground - np.einsum("nji,nj->ni", R, self._cur) + self._dvl
         seabed = self.scenario.environment.seabed_depth
@@ -223,24 +232,33 @@ class Simulation:
     # ------------------------------------------------------------------ loop
     def step_control(self) -> bool:
         """One control period; returns False when the run is over (duration or NaN)."""
-        if self.diverged is not None or self.time >= self.scenario.simulation.duration - 1e-9:
+        if self.diverged is not None or self._period >= len(self._log["t"]) - 1:
             return False
         m, d, w, t = self.model, self.data, self.w, self.time
         mujoco.mj_forward(m, d)               # sensors and poses at t, not one step stale
         pos = self._true_positions()
-        self.current.step(t)
-        self._cur = self.current.velocity(t, pos)
+        if self._cur_time != t:                  # (normally evaluated by _record already)
+            self.current.step(t)
+            self._cur, self._cur_time = self.current.velocity(t, pos), t
         obs = self.observations()
         nodes = pos if not self.virtual else np.vstack([pos, self._reference(t)["position"]])
         inboxes = self.channel.deliver(t, nodes)
+        self._log["links"][self._k - 1] = self.channel.links()
         self._broadcast(t, obs, nodes)
         for i, (ctl, o) in enumerate(zip(self.controllers, obs, strict=True)):
             self._apply(i, ctl(o, inboxes[i]), o)
         self._record_commands()
         hydro.set_currents(m, d, self._cur, self._current_rate(t, pos))
-        mujoco.mj_step(m, d, nstep=self.steps_per_control)
-        self.time = t + self.dt
-        bad = ~np.all(np.isfinite(d.qvel[self._lin_dofs]), axis=1)
+        previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(self._warning)
+        try:
+            mujoco.mj_step(m, d, nstep=self.steps_per_control)
+        finally:
+            mujoco.set_mju_user_warning(previous)
+        self._period += 1
+        self.time = self._period * self.dt      # a count, not a running sum: no drift
+        bad = ~(np.all(np.isfinite(d.qvel[self._lin_dofs]), axis=1)
+                & np.all(np.isfinite(d.qpos[self._qpos_rows]), axis=1))
         if bad.any():
             names = ", ".join(np.array(w.names)[bad])
             self.diverged = (self.time, names)
@@ -249,6 +267,10 @@ class Simulation:
         self._contacts_check()
         self._record()
         return True
+
+    def _warning(self, message):
+        """MuJoCo warnings during a run become events (and no MUJOCO_LOG.TXT)."""
+        self.events.append((self.time, f"MuJoCo warning: {message.strip()}"))
 
     def _current_rate(self, t, pos, h=0.1):
         """Rate of change of the current seen by each moving hull (m/s^2): the field's own
@@ -323,18 +345,20 @@ class Simulation:
     def _record(self):
         """Write row k of the buffers: the state at the start of a control period (the
         commands row is filled when the period's commands are applied, see step_control)."""
-        d, w, t, k, log = self.data, self.w, self.time, self._k, self._log
+        d, t, k, log = self.data, self.time, self._k, self._log
         if k >= len(log["t"]):
             return
         log["t"][k] = t
-        log["position"][k] = d.xpos[w.body]
-        log["quaternion"][k] = d.xquat[w.body]
+        q = d.qpos[self._qpos_rows]                 # the state after the step, any integrator
+        log["position"][k] = q[:, :3]
+        log["quaternion"][k] = q[:, 3:]
+        self.current.step(t)                        # the water at this row's time and places
+        self._cur, self._cur_time = self.current.velocity(t, q[:, :3]), t
+        log["current"][k] = self._cur
         log["velocity"][k] = d.qvel[self._lin_dofs]
         log["actual"][k] = d.plugin_state[self._actuator_state]
-        log["current"][k] = self._cur
         ci = self.ctrl_index                      # overwritten once this period's commands apply
         log["commands"][k] = np.where(ci >= 0, d.ctrl[np.maximum(ci, 0)], 0.0)
-        log["links"][k] = self.channel.links()
         ref = self._reference(t)
         log["reference"][k] = ref["position"] if ref is not None else np.nan
         lp, yaw = self._leader_state(t)
@@ -436,7 +460,7 @@ class Simulation:
         at_most("tracking_error_final", "tracking_error_final")
         if ex.min_separation is not None:
             v = met["min_separation"]
-            check("min_separation", v, ex.min_separation, v >= ex.min_separation)
+            check("min_separation", v, ex.min_separation, v is not None and v >= ex.min_separation)
         if ex.no_collision:
             check("no_collision", met["collisions"], 0, met["collisions"] == 0)
         return out
@@ -474,8 +498,9 @@ def _quats_to_mats(q):
 
 
 def _plain(v):
+    """JSON-ready scalars: numpy to Python, nan/inf to None (JSON has no NaN)."""
     if isinstance(v, (np.floating, float)):
-        return float(v)
+        return float(v) if np.isfinite(v) else None
     if isinstance(v, (np.integer, int)):
         return int(v)
     return v

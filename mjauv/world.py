@@ -61,6 +61,8 @@ def build(scenario) -> World:
     spec.option.integrator = INTEGRATORS[sim.integrator]
     spec.option.gravity = [0.0, 0.0, -vehicles.mass_properties()["gravity"]]
     spec.option.density = 0.0
+    # a NaN must stop the run and be reported, not silently reset the whole world
+    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
     spec.option.magnetic = [0.0, 2.2e-5, -4.2e-5]
     seabed = scenario.environment.seabed_depth
     if seabed is not None:

@@ -7,7 +7,8 @@
 //   - Prestero's quadratic drag, lift, added-mass cross (Coriolis/Munk) terms;
 //   - fin forces, lumped (Prestero's combined coefficients) or per-fin lifting surfaces;
 //   - propeller thrust and torque, tunnel thrusters;
-//   - buoyancy at the centre of buoyancy (weight at the CG is MuJoCo's gravity).
+//   - buoyancy at the centre of buoyancy (weight at the CG is MuJoCo's gravity);
+//   - the Froude-Krylov force of an accelerating current.
 // All velocities are relative to the water current held in the plugin state.
 //
 // Coefficients are published in body axes x forward, y starboard, z down (FRD); MuJoCo's
@@ -558,6 +559,15 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
   mjtNum up[3] = {R[6], R[7], R[8]};  // world z in body FLU = third row of R
   flip(up);
   for (int i = 0; i < 3; i++) tau[i] += h->c[k_buoyancy]*up[i];
+
+  // Froude-Krylov force of an accelerating current: the pressure gradient that
+  // accelerates the water accelerates the displaced volume too, F = rho V Dv_c/Dt, at
+  // the CB (the added-mass share is in f_A below).  Zero for a constant current.
+  mjtNum g = mju_norm3(m->opt.gravity);
+  if (g > 0) {
+    mjtNum displaced = h->c[k_buoyancy]/g;
+    for (int i = 0; i < 3; i++) tau[i] += displaced*vcdot[i];
+  }
 
   // everything else acting on the body, for the exact added-mass solve:
   // G = tau + weight + applied - C_RB(nu) nu

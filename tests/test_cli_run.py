@@ -1,0 +1,288 @@
+"""``mjauv run`` end to end: the demo passes, its recording and summary have what a user
+needs, failed expectations and divergence exit 1, bad input exits 2 with one line."""
+import json
+import os
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rerun.chunk as rrc
+
+from mjauv import cli
+
+ROOT = Path(__file__).resolve().parents[1]
+DEMO = ROOT / "scenarios" / "demo_leader_follower.toml"
+
+
+def mjauv(*args, cwd):
+    """The real command line in a fresh interpreter (no TTY: no progress bar)."""
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    return subprocess.run([sys.executable, "-m", "mjauv.cli", *map(str, args)], cwd=cwd,
+                          env=env, capture_output=True, text=True, timeout=120)
+
+
+# --------------------------------------------------------------------------- the demo
+def test_default_run_is_the_bundled_demo_and_passes(tmp_path):
+    p = mjauv("run", "--no-record", "--quiet", cwd=tmp_path)
+    assert p.returncode == 0, p.stdout + p.stderr
+    lines = p.stdout.strip().splitlines()
+    assert lines[0].startswith("demo_leader_follower: 200.0 s simulated")
+    assert lines[-1] == "passed"
+    assert "FAIL" not in p.stdout
+    assert list(tmp_path.iterdir()) == []            # --no-record: nothing written
+
+
+@pytest.fixture(scope="module")
+def demo_run(tmp_path_factory):
+    """The demo file run once with a recording and a summary."""
+    out = tmp_path_factory.mktemp("demo")
+    rrd, summary = out / "run.rrd", out / "run.json"
+    p = mjauv("run", DEMO, "--out", rrd, "--summary", summary, "--quiet", cwd=out)
+    return p, rrd, summary
+
+
+def test_demo_file_passes_its_expectations(demo_run):
+    p, rrd, summary = demo_run
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert p.stdout.strip().splitlines()[-1] == "passed"
+    assert rrd.is_file() and summary.is_file()
+    assert not list(rrd.parent.glob("*.part")) and not list(rrd.parent.glob("tmp*.rrd"))
+
+
+def test_demo_summary_json(demo_run):
+    _, _, path = demo_run
+    s = json.loads(path.read_text())
+    for key in ("scenario", "seed", "duration", "wall_time_s", "real_time_factor", "metrics",
+                "expectations", "channel", "vehicles"):
+        assert key in s, key
+    assert s["scenario"] == "demo_leader_follower" and s["seed"] == 7
+    assert s["duration"] == pytest.approx(200.0)
+    assert s["wall_time_s"] > 0 and s["real_time_factor"] > 0
+    for key in ("formation_error_final", "formation_error_max_after_settling",
+                "settling_time", "min_separation", "collisions"):
+        assert key in s["metrics"], key
+    assert s["metrics"]["collisions"] == 0
+    assert set(s["expectations"]) == {"formation_error_final", "settling_time",
+                                      "tracking_error_final", "min_separation", "no_collision"}
+    for name, e in s["expectations"].items():
+        assert {"value", "threshold", "passed"} <= set(e), name
+        assert e["passed"] is True, name
+    ch = s["channel"]
+    assert {"sent", "delivered", "dropped"} <= set(ch)
+    assert ch["sent"] == 3 * 200                      # 3 vehicles, 1 Hz, 200 s
+    assert ch["delivered"] + sum(ch["dropped"].values()) + ch["in_flight"] == 2 * ch["sent"]
+    assert ch["dropped"]["loss"] > 0                  # 20 % Bernoulli loss
+    assert set(s["vehicles"]) == {"leader", "port", "starboard"}
+    assert s["vehicles"]["leader"]["role"] == "leader"
+    assert s["passed"] is True
+
+
+@pytest.fixture(scope="module")
+def demo_chunks(demo_run):
+    _, rrd, _ = demo_run
+    reader = rrc.RrdReader(rrd)
+    rows = Counter()
+    for chunk in reader.stream().to_chunks():
+        rows[chunk.entity_path] += chunk.num_rows
+    return reader, rows
+
+
+def test_demo_recording_has_the_entities(demo_chunks):
+    _, rows = demo_chunks
+    n = 2001                                          # 200 s at 10 Hz, both ends
+    for name in ("leader", "port", "starboard"):
+        assert rows[f"/world/{name}"] == n, name       # one pose per recorded time
+        assert rows[f"/world/{name}/hull"] == 1        # the mesh, static
+        assert rows[f"/world/trails/{name}"] == 1
+        for actuator in ("propeller", "fin_upper", "fin_lower", "fin_port", "fin_starboard"):
+            for kind in ("command", "actual"):
+                assert rows[f"/actuators/{name}/{actuator}/{kind}"] == n
+        assert f"/actuators/{name}/tunnel_lateral_fore/command" not in rows  # remus100
+    for entity in ("/errors/formation_error", "/errors/tracking_error",
+                   "/errors/followers/port", "/errors/followers/starboard",
+                   "/world/links", "/world/current", "/world/reference/point"):
+        assert rows[entity] == n, entity
+    assert rows["/world/reference/path"] == 1
+    assert rows["/world/seabed"] == 1
+
+
+def test_demo_recording_has_a_blueprint(demo_chunks):
+    reader, _ = demo_chunks
+    assert len(reader.recordings()) == 1
+    blueprints = reader.blueprints()
+    assert blueprints
+    assert reader.stream(store=blueprints[0]).to_chunks()
+
+
+# --------------------------------------------------------------------------- exit code 1
+FAILING = """
+[simulation]
+duration = 10.0
+timestep = 0.01
+
+[leader]
+type = "line"
+start = [0.0, 0.0, -8.0]
+speed = 1.4
+
+[[vehicles]]
+name = "f1"
+position = [-5.0, 0.0, -8.0]
+speed = 1.4
+rpm = 1390
+offset = [-5.0, 0.0, 0.0]
+
+[expect]
+formation_error_final = 0.001
+no_collision = true
+"""
+
+
+@pytest.fixture(scope="module")
+def failing_run(tmp_path_factory):
+    d = tmp_path_factory.mktemp("failing")
+    (d / "impossible.toml").write_text(FAILING)
+    p = mjauv("run", "impossible.toml", "--no-record", "--summary", "s.json", cwd=d)
+    return p, d / "s.json"
+
+
+def test_unmet_expectation_exits_1_and_prints_failed(failing_run):
+    p, summary = failing_run
+    assert p.returncode == 1, p.stdout + p.stderr
+    assert p.stdout.strip().splitlines()[-1] == "FAILED"
+    assert "FAIL formation_error_final" in p.stdout
+    s = json.loads(summary.read_text())
+    assert s["passed"] is False
+    e = s["expectations"]["formation_error_final"]
+    assert e["passed"] is False and e["threshold"] == 0.001 and e["value"] > 0.001
+    assert s["expectations"]["no_collision"]["passed"] is True
+
+
+def _reject_constant(name):
+    raise ValueError(f"not JSON: {name}")
+
+
+def test_summary_of_a_failed_run_is_strict_json(failing_run):
+    _, summary = failing_run
+    json.loads(summary.read_text(), parse_constant=_reject_constant)
+
+
+DIVERGING = """
+[simulation]
+duration = 10.0
+timestep = 0.01
+
+[[vehicles]]
+name = "good"
+position = [0.0, 0.0, -10.0]
+speed = 1.0
+
+[[vehicles]]
+name = "bad"
+position = [0.0, 20.0, -10.0]
+speed = 1.0
+yaw_deg = 30.0
+[vehicles.overrides]
+Yvdot = 1000.0      # sway added mass -1000 kg: M_RB + M_A indefinite
+
+[environment.current]
+type = "constant"
+velocity = [0.0, 0.2, 0.0]
+"""
+
+
+def test_divergence_exits_1_with_time_and_vehicle(tmp_path):
+    (tmp_path / "diverge.toml").write_text(DIVERGING)
+    p = mjauv("run", "diverge.toml", "--no-record", "--summary", "s.json", cwd=tmp_path)
+    s = json.loads((tmp_path / "s.json").read_text())
+    assert s.get("diverged", {}).get("vehicles") == "bad", s.get("diverged")
+    assert 0 < s["diverged"]["t"] < 10.0
+    assert p.returncode == 1
+    assert "FAILED" in p.stdout
+
+
+# --------------------------------------------------------------------------- exit code 2
+BASE = """
+[simulation]
+duration = 5.0
+
+[[vehicles]]
+name = "auv"
+"""
+
+BAD = {
+    "unknown_key": (BASE.replace("duration = 5.0", "durtion = 5.0"), "simulation.durtion"),
+    "wrong_type": (BASE.replace("duration = 5.0", 'duration = "5"'), "simulation.duration"),
+    "negative_range": (BASE + "[communication]\nrange = -5.0\n", "communication.range"),
+    "negative_radius": (BASE + '[leader]\ntype = "circle"\ncenter = [0.0, 0.0, -5.0]\n'
+                        "radius = -10.0\nspeed = 1.0\n", "leader.radius"),
+    "bad_expression": (BASE + '[communication]\nextra_delay = "x + 1"\n',
+                       "communication.extra_delay"),
+    "unknown_model": (BASE + 'model = "remus200"\n', "vehicles[0].model"),
+    "unknown_controller": (BASE + '[controller]\nname = "no_such_law"\n', "controller.name"),
+    "toml_syntax": (BASE.replace("[simulation]", "[simulation"), "TOML syntax error"),
+    "missing_file": (None, "no such scenario file"),
+}
+
+
+def test_base_of_the_bad_inputs_is_valid(tmp_path, capfd):
+    path = tmp_path / "base.toml"
+    path.write_text(BASE)
+    assert cli.main(["validate", str(path)]) == 0
+    assert capfd.readouterr().err == ""
+
+
+def _bad_file(tmp_path, case):
+    text, _ = BAD[case]
+    path = tmp_path / f"{case}.toml"
+    if text is not None:
+        path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_input_one_line_exit_2_nothing_written(case, tmp_path, capfd, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    path = _bad_file(tmp_path, case)
+    out, summary = tmp_path / "out.rrd", tmp_path / "summary.json"
+    code = cli.main(["run", str(path), "--out", str(out), "--summary", str(summary),
+                     "--quiet"])
+    captured = capfd.readouterr()
+    assert code == 2
+    assert captured.out == ""
+    lines = captured.err.splitlines()
+    assert len(lines) == 1 and captured.err.endswith("\n"), captured.err
+    assert str(path) in lines[0]
+    assert BAD[case][1] in lines[0]
+    assert not out.exists() and not summary.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ([path.name] if path.exists() else [])
+
+
+@pytest.mark.parametrize("case", ["unknown_key", "missing_file"])
+def test_bad_input_through_the_real_command(case, tmp_path):
+    path = _bad_file(tmp_path, case)
+    p = mjauv("run", path.name, "--out", "out.rrd", "--summary", "s.json", cwd=tmp_path)
+    assert p.returncode == 2
+    assert p.stdout == ""
+    lines = p.stderr.splitlines()
+    assert len(lines) == 1 and path.name in lines[0] and BAD[case][1] in lines[0]
+    assert not (tmp_path / "out.rrd").exists() and not (tmp_path / "s.json").exists()
+
+
+def test_bad_duration_flag_exits_2(tmp_path, capfd):
+    code = cli.main(["run", str(DEMO), "--duration", "-1", "--no-record"])
+    captured = capfd.readouterr()
+    assert code == 2 and captured.out == ""
+    assert len(captured.err.splitlines()) == 1 and "--duration" in captured.err
+
+
+def test_expectation_values_in_summary_are_the_metrics(failing_run):
+    _, summary = failing_run
+    s = json.loads(summary.read_text())
+    assert s["expectations"]["formation_error_final"]["value"] == \
+        s["metrics"]["formation_error_final"]
+    assert s["metrics"]["settling_time"] is None or s["metrics"]["settling_time"] >= 0  # JSON null
+    assert np.isfinite(s["metrics"]["formation_error_final"])
