@@ -122,6 +122,8 @@ class Simulation:
         self._signals: dict[str, np.ndarray] = {}   # controller log entries, (K, n)
         self._lin_dofs = self.w.dof_adr[:, None] + np.arange(3)
         self._qpos_rows = self.w.qpos_adr[:, None] + np.arange(7)
+        self._state_spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        self._saved_state = np.empty(mujoco.mj_stateSize(self.model, self._state_spec))
         adr = self.model.plugin_stateadr[self.w.instance][:, None]   # rpm, fins, tunnels
         self._actuator_state = adr + np.concatenate([[hydro.RPM], hydro.FIN.start + np.arange(4),
                                                      hydro.TUNNEL.start + np.arange(4)])
@@ -234,7 +236,7 @@ class Simulation:
         """One control period; returns False when the run is over (duration or NaN)."""
         if self.diverged is not None or self._period >= len(self._log["t"]) - 1:
             return False
-        m, d, w, t = self.model, self.data, self.w, self.time
+        m, d, t = self.model, self.data, self.time
         mujoco.mj_forward(m, d)               # sensors and poses at t, not one step stale
         pos = self._true_positions()
         if self._cur_time != t:                  # (normally evaluated by _record already)
@@ -249,24 +251,52 @@ class Simulation:
             self._apply(i, ctl(o, inboxes[i]), o)
         self._record_commands()
         hydro.set_currents(m, d, self._cur, self._current_rate(t, pos))
-        previous = mujoco.get_mju_user_warning()
-        mujoco.set_mju_user_warning(self._warning)
-        try:
-            mujoco.mj_step(m, d, nstep=self.steps_per_control)
-        finally:
-            mujoco.set_mju_user_warning(previous)
+        mujoco.mj_getState(m, d, self._saved_state, self._state_spec)
+        self._physics(self.steps_per_control)
         self._period += 1
         self.time = self._period * self.dt      # a count, not a running sum: no drift
-        bad = ~(np.all(np.isfinite(d.qvel[self._lin_dofs]), axis=1)
-                & np.all(np.isfinite(d.qpos[self._qpos_rows]), axis=1))
-        if bad.any():
-            names = ", ".join(np.array(w.names)[bad])
-            self.diverged = (self.time, names)
-            self.events.append((self.time, f"simulation diverged (NaN): {names}"))
+        if self._nonfinite().any():
+            self._diagnose_divergence()
             return False
         self._contacts_check()
         self._record()
         return True
+
+    def _physics(self, nstep):
+        """``nstep`` physics steps in MuJoCo's C loop; its warnings become events."""
+        previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(self._warning)
+        try:
+            mujoco.mj_step(self.model, self.data, nstep=nstep)
+        finally:
+            mujoco.set_mju_user_warning(previous)
+
+    def _nonfinite(self) -> np.ndarray:
+        """Per vehicle: is any of its position or velocity NaN or infinite?"""
+        d = self.data
+        return ~(np.all(np.isfinite(d.qvel[self._lin_dofs]), axis=1)
+                 & np.all(np.isfinite(d.qpos[self._qpos_rows]), axis=1))
+
+    def _diagnose_divergence(self):
+        """Replay the period step by step from its saved start to find the first step that
+        went non-finite.  Within that step NaN can spread to every hull (contacts, the
+        shared solver), so the culprit is the hull that was moving fastest just before."""
+        m, d = self.model, self.data
+        mujoco.mj_setState(m, d, self._saved_state, self._state_spec)
+        t0, k = self.time - self.dt, 0
+        bad = self._nonfinite()
+        speed = np.zeros(self.n)
+        while k < self.steps_per_control and not bad.any():
+            speed = np.linalg.norm(d.qvel[self.w.dof_adr[:, None] + np.arange(6)], axis=1)
+            self._physics(1)
+            k += 1
+            bad = self._nonfinite()
+        names = np.array(self.w.names)
+        culprit = names[int(np.argmax(np.where(np.isfinite(speed), speed, np.inf)))]
+        when = t0 + k * m.opt.timestep
+        self.diverged = (when, str(culprit), ", ".join(names[bad]))
+        self.events.append((when, f"simulation diverged (NaN): {culprit} "
+                                  f"(non-finite: {', '.join(names[bad])})"))
 
     def _warning(self, message):
         """MuJoCo warnings during a run become events (and no MUJOCO_LOG.TXT)."""
@@ -438,7 +468,8 @@ class Simulation:
             "events": [{"t": round(t, 6), "event": e} for t, e in self.events],
         }
         if self.diverged is not None:
-            summary["diverged"] = {"t": self.diverged[0], "vehicles": self.diverged[1]}
+            summary["diverged"] = {"t": self.diverged[0], "vehicles": self.diverged[1],
+                                   "non_finite": self.diverged[2]}
         return Result(summary, s, list(self.events), passed, self.diverged is not None)
 
     def _expectations(self, met) -> dict:

@@ -338,8 +338,12 @@ def vehicle_xml(variant: str = "remus100", coefficient_set: str = "adjusted",
     <body name="{variant}" pos="0 0 0">
       <freejoint name="{variant}_root"/>
       <inertial pos="{_vec(cg_flu)}" mass="{_fmt(m)}" diaginertia="{_vec(I_cg)}"/>
-      <geom name="hull" type="mesh" mesh="hull" mass="0" rgba="0.95 0.75 0.1 1"
-            group="1"/>
+      <geom name="hull_visual" class="visual" mesh="hull" rgba="0.95 0.75 0.1 1"/>
+      <!-- contacts only (hydrodynamics never use geoms): a capsule over the hull, cheaper
+           to collide than the mesh; from the nose (x = 0.611) to where the tail cone has
+           narrowed to about 0.08 m radius -->
+      <geom name="hull" type="capsule" fromto="0.5155 0 0 -0.45 0 0" size="0.0955" mass="0"
+            group="3" rgba="1 1 1 0.2"/>
       {fin_geoms}
       <geom name="propeller_visual" class="visual" mesh="propeller"
             pos="{_fmt(pr["x"] - 0.018)} 0 0"/>

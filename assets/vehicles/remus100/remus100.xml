@@ -99,8 +99,12 @@
     <body name="remus100" pos="0 0 0">
       <freejoint name="remus100_root"/>
       <inertial pos="0 -0 -0.0196" mass="30.4791029562" diaginertia="0.165291147808 3.43829114781 3.45"/>
-      <geom name="hull" type="mesh" mesh="hull" mass="0" rgba="0.95 0.75 0.1 1"
-            group="1"/>
+      <geom name="hull_visual" class="visual" mesh="hull" rgba="0.95 0.75 0.1 1"/>
+      <!-- contacts only (hydrodynamics never use geoms): a capsule over the hull, cheaper
+           to collide than the mesh; from the nose (x = 0.611) to where the tail cone has
+           narrowed to about 0.08 m radius -->
+      <geom name="hull" type="capsule" fromto="0.5155 0 0 -0.45 0 0" size="0.0955" mass="0"
+            group="3" rgba="1 1 1 0.2"/>
       <geom name="fin_upper_visual" class="visual" mesh="fin" pos="-0.638 0 0.0282294453325" axisangle="1 0 0 0"/>
       <geom name="fin_lower_visual" class="visual" mesh="fin" pos="-0.638 0 -0.0282294453325" axisangle="1 0 0 180"/>
       <geom name="fin_port_visual" class="visual" mesh="fin" pos="-0.638 0.0282294453325 0" axisangle="1 0 0 -90"/>
