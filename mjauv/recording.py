@@ -64,8 +64,10 @@ def write_maneuver(result, path: str) -> None:
 
 def write_run(result, scenario, path: str) -> None:
     """A scenario run: hull meshes with poses and trails, the leader reference, acoustic
-    links over time, current arrows, every error and actuator as a time series, events
-    as a text log, and a blueprint (3D view beside error and actuator plots)."""
+    links over time, current arrows (at each hull every period, and the field around the
+    fleet every 10 s, drawn 10x: 0.1 m/s is a 1 m arrow), every error and actuator as a
+    time series, events as a text log, and a blueprint (3D view beside error and actuator
+    plots)."""
     import rerun.blueprint as rrb
 
     from mjauv import vehicles
@@ -118,6 +120,18 @@ def write_run(result, scenario, path: str) -> None:
         rec.send_columns("world/current", indexes=times, columns=rr.Arrows3D.columns(
             origins=pos.reshape(-1, 3), vectors=(s["current"] * 10.0).reshape(-1, 3)
         ).partition([len(names)] * len(t)))
+        field = s.get("current_field", [])
+        if field:
+            ft = np.array([f[0] for f in field])
+            pts = np.concatenate([f[1] for f in field])
+            vecs = np.concatenate([f[2] for f in field])
+            if np.any(vecs):
+                rec.send_columns("world/current_field",
+                                 indexes=[rr.TimeColumn("time", duration=ft)],
+                                 columns=rr.Arrows3D.columns(
+                                     origins=pts, vectors=vecs * 10.0,
+                                     colors=np.tile([[80, 160, 255, 255]], (len(pts), 1))
+                                 ).partition([len(f[1]) for f in field]))
         for key in ("formation_error", "tracking_error"):
             if key in s:
                 send_scalars(rec, f"errors/{key}", t, s[key])

@@ -120,6 +120,8 @@ class Simulation:
                      "links": np.zeros((K, nodes, nodes), bool), "reference": np.zeros((K, 3)),
                      "leader_position": np.zeros((K, 3)), "path_yaw": np.zeros(K)}
         self._signals: dict[str, np.ndarray] = {}   # controller log entries, (K, n)
+        self._field: list = []                       # (t, points, vectors) of the current
+        self._field_every = max(1, int(round(10.0 / self.dt)))   # every 10 s
         self._lin_dofs = self.w.dof_adr[:, None] + np.arange(3)
         self._qpos_rows = self.w.qpos_adr[:, None] + np.arange(7)
         self._state_spec = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -385,6 +387,10 @@ class Simulation:
         self.current.step(t)                        # the water at this row's time and places
         self._cur, self._cur_time = self.current.velocity(t, q[:, :3]), t
         log["current"][k] = self._cur
+        if k % self._field_every == 0:               # the current field around the fleet
+            lo, hi = q[:, :3].min(axis=0) - 20.0, q[:, :3].max(axis=0) + 20.0
+            lo[2] = hi[2] = float(np.mean(q[:, 2]))  # one horizontal layer, the fleet's depth
+            self._field.append((t, *self.current.arrows(t, np.stack([lo, hi], axis=1), 100)))
         log["velocity"][k] = d.qvel[self._lin_dofs]
         log["actual"][k] = d.plugin_state[self._actuator_state]
         ci = self.ctrl_index                      # overwritten once this period's commands apply
@@ -416,6 +422,7 @@ class Simulation:
         K = self._k
         out = {k: v[:K].copy() for k, v in self._log.items()}
         out.update({f"controller/{k}": v[:K].copy() for k, v in self._signals.items()})
+        out["current_field"] = list(self._field)
         return out
 
     def result(self, wall_time: float = float("nan")) -> Result:
