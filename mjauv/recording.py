@@ -120,7 +120,7 @@ def write_run(result, scenario, path: str) -> None:
         rec.send_columns("world/current", indexes=times, columns=rr.Arrows3D.columns(
             origins=pos.reshape(-1, 3), vectors=(s["current"] * 10.0).reshape(-1, 3)
         ).partition([len(names)] * len(t)))
-        field = s.get("current_field", [])
+        field = result.current_field
         if field:
             ft = np.array([f[0] for f in field])
             pts = np.concatenate([f[1] for f in field])

@@ -46,6 +46,7 @@ class Result:
     events: list = field(default_factory=list)
     passed: bool = True
     diverged: bool = False
+    current_field: list = field(default_factory=list, repr=False)  # (t, points, vectors)
 
 
 class Simulation:
@@ -422,7 +423,6 @@ class Simulation:
         K = self._k
         out = {k: v[:K].copy() for k, v in self._log.items()}
         out.update({f"controller/{k}": v[:K].copy() for k, v in self._signals.items()})
-        out["current_field"] = list(self._field)
         return out
 
     def result(self, wall_time: float = float("nan")) -> Result:
@@ -477,7 +477,8 @@ class Simulation:
         if self.diverged is not None:
             summary["diverged"] = {"t": self.diverged[0], "vehicles": self.diverged[1],
                                    "non_finite": self.diverged[2]}
-        return Result(summary, s, list(self.events), passed, self.diverged is not None)
+        return Result(summary, s, list(self.events), passed, self.diverged is not None,
+                      list(self._field))
 
     def _expectations(self, met) -> dict:
         ex = self.scenario.expect
