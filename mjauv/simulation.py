@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from mjauv import controllers, frames, hydro, metrics, paths, vehicles, world
+from mjauv import controllers, hydro, metrics, paths, vehicles, world
 from mjauv.allocation import ThrustAllocator
 from mjauv.channel import AcousticChannel
 from mjauv.currents import make_current
@@ -103,6 +103,7 @@ class Simulation:
                                    np.abs(rng[np.maximum(self.ctrl_index, 0), 1]), 1.0)
         self.noise = [v.noise for v in vs]
         self._noise_std, self._noise_period = self._noise_arrays()
+        self._noisy = {k: bool(np.any(v)) for k, v in self._noise_std.items()}
         self._cur, self._cur_time = np.zeros((n, 3)), None
         self._next_fix = np.zeros(n)      # time of each vehicle's next position fix (s)
         self._next_dvl = np.zeros(n)
@@ -179,38 +180,47 @@ class Simulation:
         All vehicles at once with numpy; only the Observation objects are per vehicle.
         """
         m, d, w, t, n, rng = self.model, self.data, self.w, self.time, self.n, self.rng
-        std, period = self._noise_std, self._noise_period
+        std, period, noisy = self._noise_std, self._noise_period, self._noisy
         sd = d.sensordata
-        gyro = sd[w.sensor["imu_gyro"]] + rng.normal(size=(n, 3)) * std["gyro_std"][:, None]
-        accel = (sd[w.sensor["imu_accelerometer"]]
-                 + rng.normal(size=(n, 3)) * std["accel_std"][:, None])
-        quat = _rotate_yaw(sd[w.sensor["imu_orientation"]],
-                           rng.normal(size=n) * std["heading_std"])
+
+        def noise(key, shape):
+            if not noisy[key]:
+                return 0.0
+            return rng.normal(size=shape) * (std[key][:, None] if len(shape) > 1 else std[key])
+
+        gyro = sd[w.sensor["imu_gyro"]] + noise("gyro_std", (n, 3))
+        accel = sd[w.sensor["imu_accelerometer"]] + noise("accel_std", (n, 3))
+        quat = sd[w.sensor["imu_orientation"]]
+        heading_error = noise("heading_std", (n,))
+        if noisy["heading_std"]:
+            quat = _rotate_yaw(quat, heading_error)
         vel_ground = sd[w.sensor["dvl_velocity"]]
-        depth = -sd[w.sensor["depth_position"]][:, 2] + rng.normal(size=n) * std["depth_std"]
+        depth = -sd[w.sensor["depth_position"]][:, 2] + noise("depth_std", (n,))
         pos = self._true_positions()
         # slower sensors update on their own schedule (held in between); a reading is due
         # in the first control period at or after its scheduled time
         fix_due = t >= self._next_fix - 1e-9
-        self._fix[fix_due] = (pos + rng.normal(size=(n, 3))
-                              * std["position_std"][:, None])[fix_due]
-        self._next_fix[fix_due] += np.maximum(period["position_rate"][fix_due], 1e-12)
-        self._next_fix[fix_due & (period["position_rate"] == 0)] = t   # every period
+        if fix_due.any():
+            self._fix[fix_due] = (pos + noise("position_std", (n, 3)))[fix_due]
+            self._next_fix[fix_due] += np.maximum(period["position_rate"][fix_due], 1e-12)
+            self._next_fix[fix_due & (period["position_rate"] == 0)] = t   # every period
         dvl_due = t >= self._next_dvl - 1e-9
-        self._dvl[dvl_due] = (rng.normal(size=(n, 3)) * std["dvl_std"][:, None])[dvl_due]
+        if dvl_due.any() and noisy["dvl_std"]:
+            self._dvl[dvl_due] = noise("dvl_std", (n, 3))[dvl_due]
         self._next_dvl[dvl_due] += np.maximum(period["dvl_rate"][dvl_due], 1e-12)
         self._next_dvl[dvl_due & (period["dvl_rate"] == 0)] = t
         if self._cur_time != t:                 # called from a notebook between periods
             self._cur, self._cur_time = self.current.velocity(t, pos), t
-        R = d.xmat[w.body].reshape(-1, 3, 3)
+        R = d.xmat[w.body].reshape(-1, 3, 3)    # body FLU -> world ENU
         vel_water = vel_ground - np.einsum("nji,nj->ni", R, self._cur) + self._dvl
         seabed = self.scenario.environment.seabed_depth
         lock = (pos[:, 2] + seabed < DVL_BOTTOM_LOCK) if seabed is not None else np.zeros(n, bool)
         vel_ground = vel_ground + self._dvl
-        R_ned = frames.P_WORLD @ _quats_to_mats(quat) @ frames.T_BODY
-        rpy = np.stack([np.arctan2(R_ned[:, 2, 1], R_ned[:, 2, 2]),
-                        -np.arcsin(np.clip(R_ned[:, 2, 0], -1.0, 1.0)),
-                        np.arctan2(R_ned[:, 1, 0], R_ned[:, 0, 0])], axis=1)
+        # Fossen roll, pitch, heading from R_ned_frd = P R T, written out element by element:
+        # R_ned = [[R10, -R11, -R12], [R00, -R01, -R02], [-R20, R21, R22]]
+        rpy = np.stack([np.arctan2(R[:, 2, 1], R[:, 2, 2]),
+                        np.arcsin(np.clip(R[:, 2, 0], -1.0, 1.0)),
+                        np.arctan2(R[:, 0, 0], R[:, 1, 0]) - heading_error], axis=1)
         adr = m.plugin_stateadr[w.instance]
         ps = d.plugin_state
         rpm = ps[adr + hydro.RPM]
@@ -523,17 +533,6 @@ def _rotate_yaw(q, angle):
     c, s = np.cos(angle / 2), np.sin(angle / 2)
     w, x, y, z = q.T
     return np.stack([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w], axis=1)
-
-
-def _quats_to_mats(q):
-    """Rotation matrices (n, 3, 3) of unit quaternions (n, 4), w x y z."""
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    w, x, y, z = q.T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], axis=1)
 
 
 def _plain(v):
