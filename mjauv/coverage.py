@@ -122,7 +122,7 @@ class CoveragePath:
     """One vehicle's smooth boustrophedon path, parametrised by arc length s in [0, length] (m).
 
     ``segments``: (n, 6) constant-curvature pieces, columns s0 (m), x0, y0 (m, world),
-    heading0 (rad ENU), curvature (1/m, + left), piece length (m). ``lanes``: global lane
+    heading0 (rad ENU, unwrapped), curvature (1/m, + left), piece length (m). ``lanes``: global lane
     indices in visiting order; ``lane_spans``: (len(lanes), 2) their [s_start, s_end];
     ``depth``: depth to hold (m, positive down; world z = -depth), or None.
     """
@@ -182,12 +182,12 @@ class CoveragePath:
         keyhole turns come back near themselves, so a tracker should search near its last s."""
         P = _xy("p", p)
         seg = self.segments
-        s0, lo_len = seg[:, 0], seg[:, 5]
+        s0, seg_len = seg[:, 0], seg[:, 5]
         if (s_guess is None) != (window is None):
             raise MjauvError("closest: expected s_guess and window together (or neither)")
         if s_guess is None:
             a = np.broadcast_to(np.zeros_like(s0), P.shape[:-1] + s0.shape)
-            b = np.broadcast_to(lo_len, a.shape)
+            b = np.broadcast_to(seg_len, a.shape)
         else:
             g = np.asarray(s_guess, dtype=float)
             if not np.all(np.isfinite(g)):
@@ -195,7 +195,7 @@ class CoveragePath:
             w = _number("window", window, nonnegative=True)
             g = np.clip(g, 0.0, self.length)[..., None]
             a = np.maximum(g - w - s0, 0.0)
-            b = np.minimum(g + w - s0, lo_len)
+            b = np.minimum(g + w - s0, seg_len)
             shape = np.broadcast_shapes(a.shape, P.shape[:-1] + (1,))
             a, b = np.broadcast_to(a, shape), np.broadcast_to(b, shape)
         p0, th0, kap = seg[:, 1:3], seg[:, 3], seg[:, 4]

@@ -1,0 +1,28 @@
+"""Controller registry and the built-in laws' guards."""
+import pytest
+
+from mjauv import controllers
+from mjauv.errors import MjauvError
+from mjauv.scenario import scenario_from_dict
+from mjauv.simulation import Simulation
+
+
+def test_builtin_controllers_are_registered():
+    assert {"leader_follower_los", "hover_slot"} <= set(controllers.available())
+
+
+def test_hover_slot_needs_the_fully_actuated_hull():
+    sc = scenario_from_dict({
+        "simulation": {"duration": 1.0},
+        "leader": {"type": "line", "virtual": True, "start": [0, 0, -5], "speed": 0.2},
+        "vehicles": [{"name": "a", "model": "remus100", "position": [0, 0, -5]}],
+        "controller": {"name": "hover_slot"},
+    })
+    with pytest.raises(MjauvError, match="needs model remus100_hover"):
+        Simulation(sc)
+
+
+def test_unknown_controller_name_is_one_line():
+    with pytest.raises(MjauvError) as e:
+        controllers.get("pid_of_dreams")
+    assert "unknown controller 'pid_of_dreams'" in str(e.value) and "\n" not in str(e.value)
