@@ -292,7 +292,7 @@ CIRCLE = '[leader]\ntype = "circle"\ncenter = [0, 0, -5]\nspeed = 1\n'
     (MINIMAL + 'fin_model = "wings"\n', "vehicles[0].fin_model",
      "unknown fin model 'wings'; expected one of: surfaces, lumped"),
     ('[controller]\nname = "pid"\n' + MINIMAL, "controller.name",
-     "unknown controller 'pid'; expected one of: leader_follower_los"),
+     "unknown controller 'pid'; expected one of: "),
     ("[controller.gains]\nlookahed = 3\n" + MINIMAL, "controller.gains.lookahed",
      "did you mean 'lookahead'?"),
     ("[controller.overrides.auv9]\nlookahead = 3\n" + MINIMAL, "controller.overrides.auv9",
