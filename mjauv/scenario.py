@@ -340,27 +340,19 @@ def virtual_leader_name(vehicles) -> str:
 
 
 def _available_controllers() -> list[str]:
-    """Registered controller names; the default alone while the registry does not exist."""
-    try:
-        from mjauv import controllers
-    except ImportError:
-        return [DEFAULT_CONTROLLER]
-    available = getattr(controllers, "available", None)
-    if available is None:
-        return [DEFAULT_CONTROLLER]
-    return list(available())
+    """Registered controller names (imported late: controllers import this module)."""
+    from mjauv import controllers
+    return controllers.available()
 
 
 def _controller_gain_names(name: str) -> tuple[str, ...] | None:
-    """The gain names a registered controller accepts (its ``default_gains``), or None
-    when the registry cannot say (then the controller checks them when it is built)."""
+    """The gain names a registered controller accepts (its ``default_gains``)."""
+    from mjauv import controllers
     try:
-        from mjauv import controllers
         cls = controllers.get(name)
-    except (ImportError, AttributeError, MjauvError):
+    except MjauvError:
         return None
-    gains = getattr(cls, "default_gains", None)
-    return tuple(gains) if isinstance(gains, dict) else None
+    return tuple(cls.default_gains)
 
 
 @cache

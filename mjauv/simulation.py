@@ -21,6 +21,7 @@ from mjauv.allocation import ThrustAllocator
 from mjauv.channel import AcousticChannel
 from mjauv.currents import make_current
 from mjauv.errors import MjauvError
+from mjauv.scenario import virtual_leader_name
 
 DVL_BOTTOM_LOCK = 30.0   # m of altitude below which the DVL has bottom-track (REMUS 100 class)
 COMMANDS = ("propeller",) + vehicles.FINS + vehicles.TUNNELS
@@ -72,7 +73,7 @@ class Simulation:
         self.leader_vehicle = leader_vehicle[0] if leader_vehicle else -1
         names = list(self.w.names)
         if self.virtual:
-            names.append("leader" if "leader" not in names else "virtual_leader")
+            names.append(virtual_leader_name(vs))
             self.leader_node = n
         else:
             self.leader_node = self.leader_vehicle
