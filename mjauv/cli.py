@@ -120,7 +120,12 @@ def _run_parsers(sub):
     p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
     p.add_argument("--duration", type=float, default=None, help="override the duration (s)")
     p.add_argument("--no-record", action="store_true", help="write no recording")
+    p.add_argument("--series", metavar="NPZ", help="write the time series and summary (.npz)")
+    p.add_argument("--plots", metavar="DIR", help="write PNG figures of the run here")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    q = sub.add_parser("plot", help="PNG figures of a saved series file (mjauv run --series)")
+    q.add_argument("file", help="series .npz")
+    q.add_argument("--out", metavar="DIR", default=None, help="folder (default <file>_plots)")
     v = sub.add_parser("validate", help="check a scenario file")
     v.add_argument("file")
     sub.add_parser("list", help="bundled scenarios, controllers and vehicles")
@@ -169,6 +174,14 @@ def _run_scenario(args) -> int:
     if not args.no_record:
         out = args.out or os.path.splitext(os.path.basename(path))[0] + ".rrd"
         recording.write_run(result, scenario, out)
+    if args.series or args.plots:
+        from mjauv import plots
+        if args.series:
+            plots.save_series(result, args.series)
+        if args.plots:
+            plots.plot_run(result.series, result.summary, args.plots,
+                           settling_band=(scenario.expect.settling_band
+                                          or scenario.expect.formation_error_final))
     if args.summary:
         tmp = args.summary + ".part"
         with open(tmp, "w") as f:
@@ -222,6 +235,15 @@ def _validate(args) -> int:
     return 0
 
 
+def _plot(args) -> int:
+    from mjauv import plots
+    series, summary = plots.load_series(args.file)
+    out = args.out or os.path.splitext(args.file)[0] + "_plots"
+    for path in plots.plot_run(series, summary, out):
+        print(path)
+    return 0
+
+
 def _list(args) -> int:
     from mjauv import controllers, vehicles
     print("scenarios:")
@@ -250,6 +272,8 @@ def main(argv=None) -> int:
             return _validate(args)
         if args.command == "list":
             return _list(args)
+        if args.command == "plot":
+            return _plot(args)
         if args.command == "maneuver":
             return _run_maneuver(args)
     except MjauvError as e:

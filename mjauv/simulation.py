@@ -456,6 +456,9 @@ class Simulation:
         met["collisions"] = len(collisions)
         summary_metrics = {k: _plain(v) for k, v in met.items()
                            if not isinstance(v, np.ndarray)}
+        band = ex.settling_band if ex.settling_band is not None else ex.formation_error_final
+        if band is not None:
+            summary_metrics["settling_band"] = float(band)
         expectations = self._expectations(summary_metrics)
         passed = self.diverged is None and all(e["passed"] for e in expectations.values())
         sim_time = float(s["t"][-1])

@@ -1,0 +1,595 @@
+"""Series files (.npz) and static figures (PNG) of a run, as formation-control papers show.
+
+``save_series(result, path)`` writes a run's ``Result.series`` and ``Result.summary`` into
+one compressed ``.npz`` (atomically: a temporary file in the same folder, then
+``os.replace``); ``load_series(path)`` gives ``(series, summary)`` back.  The file holds
+every series array under its own key (``t``, ``position``, ``controller/<name>``, ...), so
+``numpy.load`` reads it without mjauv, plus three entries of its own:
+
+- ``mjauv_series``: the format version (1);
+- ``summary_json``: the summary as a JSON string (one-element string array);
+- ``names``: the vehicle names, in the order of the vehicle axis of the series.
+
+A ``ManeuverResult`` can be saved too (its ``metrics`` and ``settings`` become the
+summary); ``plot_run`` draws scenario runs only.
+
+``plot_run(series, summary, out_dir)`` writes six PNG figures into ``out_dir`` and returns
+their paths, always the same six files whatever the run:
+
+- ``trajectories.png``: plan view (x east, y north, equal aspect) of every track, the
+  leader reference dashed, start (circle) and end (square) markers, the formation at a
+  few instants in grey; below it, depth against time.
+- ``positions.png``: x, y, z against time, three stacked panels, reference dashed.
+- ``attitudes.png``: Fossen roll, pitch and heading (NED/FRD, degrees; heading
+  unwrapped, i.e. continuous through north) against time; the path heading dashed.
+- ``errors.png``: the formation error (fleet, the largest follower error) and each
+  follower's error, the settling time and band when known, the expectation thresholds;
+  a second panel with the leader's tracking error when there is one.  A run without
+  followers or tracking error gets the figure with a note saying so.
+- ``actuators.png``: per vehicle (columns) the propeller rpm and the four fin angles
+  (deg), command dashed, actual solid; the four tunnel thrusters (N) as more rows when
+  any of them is non-zero in any vehicle.
+- ``channel.png``: the number of directed links that delivered a message in each
+  control period, and which links they were (one row per link, a mark per period).
+
+One colour per vehicle in every figure (black: the reference and the fleet error).
+Drawn with matplotlib's object-oriented API on Agg canvases: headless, and pyplot is never
+imported, so the process's backend and open figures are left alone and nothing is kept
+after a figure is saved.  matplotlib is imported only when a figure is drawn
+(``pip install mjauv[plot]``); ``import mjauv.plots`` works without it.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+import zipfile
+
+import numpy as np
+
+from mjauv.errors import MjauvError
+
+FORMAT_VERSION = 1
+_META = ("mjauv_series", "summary_json", "names")
+FIGURES = ("trajectories.png", "positions.png", "attitudes.png", "errors.png",
+           "actuators.png", "channel.png")
+_COMMANDS = ("propeller", "fin_upper", "fin_lower", "fin_port", "fin_starboard",
+             "tunnel_lateral_fore", "tunnel_vertical_fore", "tunnel_lateral_aft",
+             "tunnel_vertical_aft")   # mjauv.simulation.COMMANDS (not imported: no MuJoCo)
+_DPI = 110
+
+
+# --------------------------------------------------------------------------- series files
+def save_series(result, path) -> None:
+    """Write ``result.series`` and ``result.summary`` into one compressed .npz at ``path``
+    (exactly that name; numpy would otherwise append .npz).  Whole or not at all."""
+    series = getattr(result, "series", None)
+    if not isinstance(series, dict):
+        raise MjauvError(f"save_series needs a Result (with .series), got {type(result).__name__}")
+    summary = getattr(result, "summary", None)
+    if summary is None and hasattr(result, "metrics"):         # a ManeuverResult
+        summary = {"maneuver": getattr(result, "name", None), "metrics": result.metrics,
+                   "settings": getattr(result, "settings", {})}
+    summary = {} if summary is None else summary
+    arrays = {}
+    for key, value in series.items():
+        a = np.asarray(value)
+        if key in _META:
+            raise MjauvError(f"save_series: series key {key!r} is reserved for the file format")
+        if a.dtype.kind not in "biufcUS":
+            raise MjauvError(f"save_series: series {key!r} is not a numeric array "
+                             f"(dtype {a.dtype})")
+        arrays[key] = a
+    arrays["mjauv_series"] = np.array(FORMAT_VERSION)
+    arrays["summary_json"] = np.array([json.dumps(summary, default=_json_default)])
+    arrays["names"] = np.array(_vehicle_names(summary, _vehicle_count(series)), dtype=str)
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".part",
+                                   dir=folder)
+    except OSError as e:
+        raise MjauvError(f"{path}: cannot write the series file ({e.strerror})") from None
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez_compressed(f, **arrays)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+def load_series(path) -> tuple[dict, dict]:
+    """``(series, summary)`` from a file written by ``save_series``."""
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise MjauvError(f"{path}: no such series file")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if not hasattr(z, "files") or "mjauv_series" not in z.files \
+                    or "summary_json" not in z.files:
+                raise MjauvError(f"{path}: not an mjauv series file (no mjauv_series and "
+                                 "summary_json entries; write it with mjauv.plots.save_series)")
+            version = int(z["mjauv_series"])
+            if version > FORMAT_VERSION:
+                raise MjauvError(f"{path}: mjauv series format {version} is newer than this "
+                                 f"mjauv reads ({FORMAT_VERSION}); upgrade mjauv")
+            summary = json.loads(str(np.asarray(z["summary_json"]).reshape(-1)[0]))
+            series = {k: z[k] for k in z.files if k not in _META}
+    except MjauvError:
+        raise
+    except (OSError, ValueError, EOFError, KeyError, IndexError, TypeError,
+            zipfile.BadZipFile) as e:
+        reason = (str(e).splitlines() or [type(e).__name__])[0]
+        raise MjauvError(f"{path}: not an mjauv series file ({reason})") from None
+    if not isinstance(summary, dict):
+        raise MjauvError(f"{path}: not an mjauv series file (summary_json is not an object)")
+    return series, summary
+
+
+def _json_default(x):
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return x.item()
+    return str(x)
+
+
+def _vehicle_count(series) -> int:
+    p = series.get("position")
+    return int(np.shape(p)[1]) if p is not None and np.ndim(p) == 3 else 0
+
+
+def _vehicle_names(summary, n) -> list[str]:
+    names = list((summary.get("vehicles") or {}).keys())
+    return [str(x) for x in names] if len(names) == n else [f"vehicle {i + 1}" for i in range(n)]
+
+
+# --------------------------------------------------------------------------- figures
+def _matplotlib():
+    """The Figure class and the Agg canvas, or a one-line error when matplotlib is missing."""
+    try:
+        import matplotlib  # noqa: F401
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError:
+        raise MjauvError("plots need matplotlib: pip install mjauv[plot]") from None
+    return Figure, FigureCanvasAgg
+
+
+class _Run:
+    """What the figures need from a series and a summary, checked once."""
+
+    def __init__(self, series, summary):
+        if "position" not in series or np.ndim(series["position"]) != 3:
+            kind = "a maneuver series" if "north" in series else "no (K, n, 3) 'position'"
+            raise MjauvError(f"plot_run draws scenario runs; this series is {kind}")
+        self.s = series
+        self.summary = summary or {}
+        self.t = np.asarray(series["t"], float)
+        self.pos = np.asarray(series["position"], float)
+        self.K, self.n = self.pos.shape[:2]
+        self.names = _vehicle_names(self.summary, self.n)
+        vehicles = self.summary.get("vehicles") or {}
+        self.roles = [str((vehicles.get(name) or {}).get("role", "")) for name in self.names]
+        self.scenario = str(self.summary.get("scenario") or self.summary.get("file") or "run")
+        ref = series.get("reference")
+        self.ref = (np.asarray(ref, float) if ref is not None and np.shape(ref) == (self.K, 3)
+                    else np.full((self.K, 3), np.nan))
+        self.has_ref = bool(np.isfinite(self.ref).all(axis=1).any())
+        self.leader = self.roles.index("leader") if "leader" in self.roles else -1
+        self.followers = [i for i, r in enumerate(self.roles) if r == "follower"]
+        self.ref_label = "leader reference" if self.leader >= 0 else "virtual leader (reference)"
+
+    def colour(self, i):
+        import matplotlib
+        cmap = matplotlib.colormaps["tab10" if self.n <= 10 else "tab20"]
+        return cmap(i % cmap.N)
+
+    def title(self, what):
+        return f"{self.scenario}: {what}"
+
+
+def plot_run(series, summary, out_dir, *, settling_band=None) -> list[str]:
+    """Write the six PNG figures (``FIGURES``) of a run into ``out_dir`` (created if
+    needed); returns their paths.  ``settling_band`` (m) overrides the band read from the
+    summary (``metrics.settling_band``), which a summary may not carry."""
+    Figure, Canvas = _matplotlib()
+    run = _Run(series, summary)
+    out_dir = os.fspath(out_dir)
+    try:
+        os.makedirs(out_dir, exist_ok=True)
+    except OSError as e:
+        raise MjauvError(f"{out_dir}: cannot create the figure folder ({e.strerror})") from None
+    drawers = {"trajectories.png": _trajectories, "positions.png": _positions,
+               "attitudes.png": _attitudes,
+               "errors.png": lambda fig, r: _errors(fig, r, settling_band),
+               "actuators.png": _actuators, "channel.png": _channel}
+    paths = []
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for name in FIGURES:
+            fig = Figure(layout="constrained", dpi=_DPI)
+            Canvas(fig)
+            drawers[name](fig, run)
+            path = os.path.join(out_dir, name)
+            _save(fig, path)
+            fig.clear()       # the Figure is not registered anywhere: dropped on return
+            paths.append(path)
+    return paths
+
+
+def _save(fig, path):
+    fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".part",
+                               dir=os.path.dirname(os.path.abspath(path)))
+    try:
+        with os.fdopen(fd, "wb") as f:
+            fig.savefig(f, format="png")
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+# --------------------------------------------------------------------------- helpers
+def _first_last(x):
+    """Indices of the first and last rows of x (K, d) that are finite, or None."""
+    ok = np.flatnonzero(np.isfinite(x).all(axis=-1))
+    return (int(ok[0]), int(ok[-1])) if len(ok) else None
+
+
+def _unwrap_deg(angle_rad):
+    """Unwrapped angle in degrees, NaN-safe (np.unwrap spreads NaN to every later row)."""
+    a = np.asarray(angle_rad, float)
+    out = np.full_like(a, np.nan)
+    ok = np.isfinite(a)
+    if ok.any():
+        u = np.unwrap(a[ok])
+        u -= 2 * np.pi * math.floor((u[0] + np.pi) / (2 * np.pi))   # start in [-180, 180)
+        out[ok] = np.degrees(u)
+    return out
+
+
+def _note(ax, text):
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center",
+            fontsize=11, color="0.35", wrap=True)
+
+
+def _legend(ax, **kw):
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(fontsize=8, **kw)
+
+
+def _time_axis(ax, run):
+    ax.set_xlabel("time t (s)")
+    t = run.t[np.isfinite(run.t)]
+    if len(t) > 1 and t[-1] > t[0]:
+        ax.set_xlim(t[0], t[-1])
+
+
+# --------------------------------------------------------------------------- 1 trajectories
+def _trajectories(fig, run):
+    # the plan panel's height follows the tracks' aspect (within limits), so that equal
+    # axes scales leave little empty space around a long straight run
+    xy = np.concatenate([run.pos[..., :2].reshape(-1, 2), run.ref[:, :2]])
+    xy = xy[np.isfinite(xy).all(axis=1)]
+    span = np.ptp(xy, axis=0) if len(xy) else np.ones(2)
+    aspect = float(np.clip((span[1] + 1.0) / (span[0] + 1.0), 0.4, 1.1))
+    plan_h = 8.0 * aspect + 0.8
+    fig.set_size_inches(9.5, plan_h + 3.6)
+    plan, depth = fig.subplots(2, 1, height_ratios=[plan_h, 3.0])
+    fig.suptitle(run.title("trajectories (ENU)"))
+    pos, ref = run.pos, run.ref
+    if run.has_ref:
+        plan.plot(ref[:, 0], ref[:, 1], "--", color="k", lw=1.2, label=run.ref_label)
+        depth.plot(run.t, -ref[:, 2], "--", color="k", lw=1.2, label=run.ref_label)
+    _formation_snapshots(plan, run)
+    for i, name in enumerate(run.names):
+        c = run.colour(i)
+        p = pos[:, i]
+        role = run.roles[i]
+        plan.plot(p[:, 0], p[:, 1], color=c, lw=1.6,
+                  label=name if role in ("", name) else f"{name} ({role})")
+        depth.plot(run.t, -p[:, 2], color=c, lw=1.4, label=name)
+        ends = _first_last(p)
+        if ends:
+            a, b = ends
+            plan.plot(*p[a, :2], "o", ms=7, mfc="white", mec=c, mew=2, zorder=4)
+            plan.plot(*p[b, :2], "s", ms=7, color=c, mec="k", mew=0.6, zorder=4)
+    plan.plot([], [], "o", ms=7, mfc="white", mec="0.3", mew=2, label="start")
+    plan.plot([], [], "s", ms=7, color="0.5", mec="k", mew=0.6, label="end")
+    plan.set_aspect("equal", adjustable="datalim")
+    plan.set_xlabel("x east (m)")
+    plan.set_ylabel("y north (m)")
+    plan.set_title("plan view", fontsize=10)
+    plan.grid(alpha=0.3)
+    plan.legend(fontsize=8, loc="best", ncols=2 if run.n > 4 else 1)
+    depth.invert_yaxis()
+    depth.set_ylabel("depth (m, down)")
+    depth.set_title("depth", fontsize=10)
+    depth.grid(alpha=0.3)
+    _time_axis(depth, run)
+    _legend(depth, loc="best", ncols=min(run.n + 1, 4))
+
+
+def _formation_snapshots(ax, run, count=5):
+    """Thin grey lines from the leader (vehicle or reference) to each follower at a few
+    instants: the formation's shape as the papers draw it."""
+    if not run.followers:
+        return
+    if run.leader >= 0:
+        lead = run.pos[:, run.leader]
+    elif run.has_ref:
+        lead = run.ref
+    else:
+        return
+    rows = np.unique(np.linspace(0, run.K - 1, count).round().astype(int))
+    first = True
+    for k in rows:
+        for f in run.followers:
+            seg = np.stack([lead[k, :2], run.pos[k, f, :2]])
+            if np.isfinite(seg).all():
+                ax.plot(seg[:, 0], seg[:, 1], color="0.6", lw=0.8, zorder=1,
+                        label="formation (leader to followers)" if first else None)
+                first = False
+
+
+# --------------------------------------------------------------------------- 2 positions
+def _positions(fig, run):
+    fig.set_size_inches(10.0, 8.5)
+    axes = fig.subplots(3, 1, sharex=True)
+    fig.suptitle(run.title("positions (ENU)"))
+    labels = ("x east (m)", "y north (m)", "z up (m)")
+    for j, ax in enumerate(axes):
+        if run.has_ref:
+            ax.plot(run.t, run.ref[:, j], "--", color="k", lw=1.1, label=run.ref_label)
+        for i, name in enumerate(run.names):
+            ax.plot(run.t, run.pos[:, i, j], color=run.colour(i), lw=1.4, label=name)
+        ax.set_ylabel(labels[j])
+        ax.grid(alpha=0.3)
+    _legend(axes[0], loc="best", ncols=min(run.n + 1, 4))
+    _time_axis(axes[-1], run)
+
+
+# --------------------------------------------------------------------------- 3 attitudes
+def _euler_ned(quaternions):
+    """Fossen roll, pitch, heading (rad) of (K, 4) MuJoCo quaternions; NaN where invalid."""
+    from mjauv.frames import euler_zyx, mujoco_to_ned_attitude
+    out = np.full((len(quaternions), 3), np.nan)
+    for k, q in enumerate(quaternions):
+        if np.isfinite(q).all() and np.dot(q, q) > 1e-12:
+            out[k] = euler_zyx(mujoco_to_ned_attitude(q))
+    return out
+
+
+def _attitudes(fig, run):
+    fig.set_size_inches(10.0, 8.5)
+    axes = fig.subplots(3, 1, sharex=True)
+    fig.suptitle(run.title("attitude (Fossen zyx angles, NED / FRD)"))
+    q = run.s.get("quaternion")
+    if q is None or np.shape(q)[:2] != (run.K, run.n):
+        for ax in axes:
+            _note(ax, "no quaternion series")
+        _time_axis(axes[-1], run)
+        return
+    q = np.asarray(q, float)
+    if run.has_ref and "path_yaw" in run.s:
+        heading_ref = np.pi / 2 - np.asarray(run.s["path_yaw"], float)   # ENU yaw -> compass
+        heading_ref[~np.isfinite(run.ref).all(axis=1)] = np.nan
+        axes[2].plot(run.t, _unwrap_deg(heading_ref), "--", color="k", lw=1.1,
+                     label="path heading")
+    for i, name in enumerate(run.names):
+        rpy = _euler_ned(q[:, i])
+        c = run.colour(i)
+        axes[0].plot(run.t, np.degrees(rpy[:, 0]), color=c, lw=1.3, label=name)
+        axes[1].plot(run.t, np.degrees(rpy[:, 1]), color=c, lw=1.3, label=name)
+        axes[2].plot(run.t, _unwrap_deg(rpy[:, 2]), color=c, lw=1.3, label=name)
+    for ax, label in zip(axes, ("roll φ (deg)", "pitch θ (deg, + nose up)",
+                                "heading ψ (deg, unwrapped)"), strict=True):
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    _legend(axes[0], loc="best", ncols=min(run.n, 4))
+    _legend(axes[2], loc="best", ncols=min(run.n + 1, 4))
+    _time_axis(axes[-1], run)
+
+
+# --------------------------------------------------------------------------- 4 errors
+def _series_1d(run, key):
+    x = run.s.get(key)
+    return np.asarray(x, float) if x is not None and np.shape(x) == (run.K,) else None
+
+
+def _errors(fig, run, settling_band=None):
+    fleet = _series_1d(run, "formation_error")
+    fe = run.s.get("follower_errors")
+    fe = np.asarray(fe, float) if fe is not None and np.ndim(fe) == 2 and len(fe) == run.K \
+        else None
+    track = _series_1d(run, "tracking_error")
+    has_formation = fleet is not None or (fe is not None and fe.shape[1] > 0)
+    rows = int(has_formation) + int(track is not None)
+    fig.set_size_inches(10.0, 4.2 + 3.3 * max(rows - 1, 0))
+    fig.suptitle(run.title("formation and tracking errors"))
+    if rows == 0:
+        ax = fig.subplots()
+        _note(ax, "no followers and no leader reference: no formation or tracking error")
+        ax.set_ylabel("error (m)")
+        _time_axis(ax, run)
+        return
+    axes = list(np.atleast_1d(fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]))
+    metrics = run.summary.get("metrics") or {}
+    expectations = run.summary.get("expectations") or {}
+    if has_formation:
+        ax = axes.pop(0)
+        names = [run.names[i] for i in run.followers]
+        if fe is not None and len(names) != fe.shape[1]:
+            names = [f"follower {j + 1}" for j in range(fe.shape[1])]
+        for j in range(fe.shape[1] if fe is not None else 0):
+            c = run.colour(run.followers[j]) if len(run.followers) == fe.shape[1] \
+                else f"C{j}"
+            ax.plot(run.t, fe[:, j], color=c, lw=1.3, label=names[j])
+        if fleet is not None:
+            ax.plot(run.t, fleet, color="k", lw=4.0, alpha=0.25, zorder=1,
+                    label="formation error (largest follower)")
+        band = settling_band if settling_band is not None else metrics.get("settling_band")
+        if band is None:
+            band = run.summary.get("settling_band")
+        if _finite(band):
+            ax.axhspan(0.0, float(band), color="tab:green", alpha=0.12,
+                       label=f"settling band {float(band):.3g} m")
+        ts = metrics.get("settling_time")
+        if _finite(ts):
+            ax.axvline(float(ts), color="tab:green", lw=1.4, ls="-.",
+                       label=f"settling time {float(ts):.1f} s")
+        thr = _threshold(ax, expectations.get("formation_error_final"),
+                         "formation_error_final threshold")
+        ax.set_ylabel("distance from slot (m)")
+        ax.set_title("formation error", fontsize=10)
+        _error_limits(ax, fleet if fleet is not None else fe, thr, band)
+        ax.grid(alpha=0.3)
+        _legend(ax, loc="upper right", ncols=2 if run.n > 3 else 1)
+    if track is not None:
+        ax = axes.pop(0)
+        c = run.colour(run.leader) if run.leader >= 0 else "k"
+        name = run.names[run.leader] if run.leader >= 0 else "leader"
+        ax.plot(run.t, track, color=c, lw=1.5, label=f"{name} from its reference")
+        thr = _threshold(ax, expectations.get("tracking_error_final"),
+                         "tracking_error_final threshold")
+        ax.set_ylabel("tracking error (m)")
+        ax.set_title("leader tracking error", fontsize=10)
+        _error_limits(ax, track, thr)
+        ax.grid(alpha=0.3)
+        _legend(ax, loc="upper right")
+    _time_axis(fig.axes[-1], run)
+
+
+def _finite(x):
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _threshold(ax, expectation, label):
+    """A dotted line at an [expect] threshold (when the summary has one); its value."""
+    thr = expectation.get("threshold") if isinstance(expectation, dict) else None
+    if not _finite(thr):
+        return None
+    ax.axhline(float(thr), color="tab:red", lw=1.0, ls=":", label=f"{label} {float(thr):.3g} m")
+    return float(thr)
+
+
+def _error_limits(ax, x, *levels):
+    """Errors from 0; the top at the largest finite value or marked level, plus room."""
+    x = np.asarray(x, float) if x is not None else np.array([])
+    values = [float(x[np.isfinite(x)].max())] if np.isfinite(x).any() else []
+    values += [float(v) for v in levels if _finite(v)]
+    top = max(values, default=1.0)
+    ax.set_ylim(0.0, 1.08 * top if top > 0 else 1.0)
+
+
+# --------------------------------------------------------------------------- 5 actuators
+def _actuators(fig, run):
+    cmd, act = run.s.get("commands"), run.s.get("actual")
+    shape = (run.K, run.n, len(_COMMANDS))
+    cmd = np.asarray(cmd, float) if cmd is not None and np.shape(cmd) == shape else None
+    act = np.asarray(act, float) if act is not None and np.shape(act) == shape else None
+    fig.suptitle(run.title("actuators, command (dashed) and actual (solid)"))
+    if cmd is None and act is None:
+        fig.set_size_inches(9.0, 4.0)
+        ax = fig.subplots()
+        _note(ax, "no actuator series")
+        return
+    both = [x for x in (cmd, act) if x is not None]
+    tunnels = any(np.nanmax(np.abs(x[..., 5:9]), initial=0.0) > 0 for x in both)
+    channels = list(range(5)) + (list(range(5, 9)) if tunnels else [])
+    labels = {0: "propeller (rpm)", 1: "fin upper (deg)", 2: "fin lower (deg)",
+              3: "fin port (deg)", 4: "fin starboard (deg)",
+              5: "tunnel lateral fore (N)", 6: "tunnel vertical fore (N)",
+              7: "tunnel lateral aft (N)", 8: "tunnel vertical aft (N)"}
+    fig.set_size_inches(min(max(3.6 * run.n + 1.2, 7.5), 24.0), 1.75 * len(channels) + 1.2)
+    axes = fig.subplots(len(channels), run.n, sharex=True, sharey="row", squeeze=False)
+    for i, name in enumerate(run.names):
+        c = run.colour(i)
+        for r, ch in enumerate(channels):
+            ax = axes[r, i]
+            scale = 180.0 / np.pi if 1 <= ch <= 4 else 1.0
+            if cmd is not None:
+                ax.plot(run.t, cmd[:, i, ch] * scale, "--", color=c, lw=1.0, label="command")
+            if act is not None:
+                ax.plot(run.t, act[:, i, ch] * scale, color=c, lw=1.4, alpha=0.85,
+                        label="actual")
+            ax.grid(alpha=0.3)
+            ax.tick_params(labelsize=8)
+            if i == 0:
+                ax.set_ylabel(labels[ch], fontsize=8)
+            if r == 0:
+                ax.set_title(name, fontsize=10, color=c)
+        _time_axis(axes[-1, i], run)
+    _legend(axes[0, 0], loc="best")
+
+
+# --------------------------------------------------------------------------- 6 channel
+def _channel(fig, run):
+    links = run.s.get("links")
+    fig.suptitle(run.title("acoustic channel"))
+    if links is None or np.ndim(links) != 3 or len(links) != run.K:
+        fig.set_size_inches(10.0, 4.0)
+        ax = fig.subplots()
+        _note(ax, "no links series")
+        return
+    links = np.asarray(links, bool)
+    N = links.shape[1]
+    rows = run.K
+    if rows > 1 and "diverged" not in run.summary:
+        rows -= 1                      # the last row is the final state, not a period
+    t, links = run.t[:rows], links[:rows]
+    nodes = list(run.names)
+    if N == run.n + 1:
+        nodes.append("virtual leader")
+    elif N != run.n:
+        nodes = [f"node {k}" for k in range(N)]
+    pairs = [(a, b) for a in range(N) for b in range(N) if a != b and links[:, a, b].any()]
+    show_raster = 0 < len(pairs) <= 60
+    fig.set_size_inches(10.0, 4.0 + (min(0.22 * len(pairs), 8.0) + 1.0 if show_raster else 0))
+    if show_raster:
+        count_ax, raster = fig.subplots(2, 1, sharex=True, height_ratios=[
+            3.0, max(1.2, min(0.22 * len(pairs), 8.0))])
+    else:
+        count_ax, raster = fig.subplots(), None
+    per_period = links.sum(axis=(1, 2))
+    nz = np.flatnonzero(per_period)          # messages arrive in bursts: stems, not a line
+    count_ax.vlines(t[nz], 0, per_period[nz], color="tab:blue", lw=1.0)
+    count_ax.plot(t[nz], per_period[nz], "o", color="tab:blue", ms=3,
+                  label="links delivering in the period")
+    count_ax.axhline(N * (N - 1), color="0.4", ls=":", lw=1.0,
+                     label=f"all directed links {N * (N - 1)}")
+    count_ax.set_ylim(-0.3, N * (N - 1) + 0.8)
+    count_ax.set_ylabel("delivering links per period")
+    count_ax.grid(alpha=0.3)
+    ch = run.summary.get("channel") or {}
+    if ch:
+        dropped = sum((ch.get("dropped") or {}).values())
+        delivered = ch.get("delivered")
+        ratio = (f" ({100.0 * delivered / (delivered + dropped):.0f} % delivered)"
+                 if _finite(delivered) and delivered + dropped > 0 else "")
+        count_ax.set_title(f"{ch.get('sent', '?')} broadcasts, {delivered} link deliveries, "
+                           f"{dropped} dropped{ratio}", fontsize=10)
+    _legend(count_ax, loc="lower right", ncols=3)
+    if raster is None:
+        if not pairs:
+            _note(count_ax, "one channel node: no links" if N < 2
+                  else "no message was delivered")
+        _time_axis(count_ax, run)
+        return
+    for r, (a, b) in enumerate(pairs):
+        k = np.flatnonzero(links[:, a, b])
+        c = run.colour(a) if a < run.n else "k"
+        raster.plot(t[k], np.full(len(k), r), "|", color=c, ms=7, mew=1.2)
+    raster.set_yticks(range(len(pairs)), [f"{nodes[a]} → {nodes[b]}" for a, b in pairs],
+                      fontsize=7)
+    raster.set_ylim(len(pairs) - 0.5, -0.5)
+    raster.set_ylabel("delivered (from → to)")
+    raster.grid(alpha=0.3, axis="x")
+    _time_axis(raster, run)
