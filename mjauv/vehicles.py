@@ -188,6 +188,8 @@ def _num(x: float) -> str:
 
 
 FINS = ("fin_upper", "fin_lower", "fin_port", "fin_starboard")
+# sensor positions wrt the CB, body FLU (m): navigation code needs their lever arms
+SENSOR_SITES = {"imu": (0.1, 0.0, 0.0), "dvl": (-0.2, 0.0, -0.08), "depth": (0.3, 0.0, 0.09)}
 TUNNELS = ("tunnel_lateral_fore", "tunnel_vertical_fore", "tunnel_lateral_aft",
            "tunnel_vertical_aft")
 
@@ -350,9 +352,9 @@ def vehicle_xml(variant: str = "remus100", coefficient_set: str = "adjusted",
       <site name="propeller" pos="{x_tail} 0 0" size="0.008" rgba="1 0 0 1" group="4"/>
       {fin_sites}
       {tunnel_sites}
-      <site name="imu" pos="0.1 0 0" size="0.01" group="4"/>
-      <site name="dvl" pos="-0.2 0 -0.08" size="0.01" group="4"/>
-      <site name="depth" pos="0.3 0 0.09" size="0.01" group="4"/>
+      <site name="imu" pos="{_vec(SENSOR_SITES["imu"])}" size="0.01" group="4"/>
+      <site name="dvl" pos="{_vec(SENSOR_SITES["dvl"])}" size="0.01" group="4"/>
+      <site name="depth" pos="{_vec(SENSOR_SITES["depth"])}" size="0.01" group="4"/>
       {plugin}
     </body>
   </worldbody>
