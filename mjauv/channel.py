@@ -204,6 +204,7 @@ class _Kind:
     fault_low: float = 1.0
     fault_high: float = 1.0
     fault_gains: np.ndarray | None = None   # (n, n) for 'constant', None for 'random'
+    extra_delay: object = None    # _ExtraDelay of this type, None: the channel's
 
 
 def _topology(key, cfg, names):
@@ -241,7 +242,7 @@ def _topology(key, cfg, names):
 
 def _kind(key, cfg, names, rng):
     n = len(names)
-    _keys(key, cfg, (), ("topology", "size", "fault", "period"))
+    _keys(key, cfg, (), ("topology", "size", "fault", "period", "extra_delay"))
     adj = _topology(f"{key}.topology", cfg.get("topology", "in_range"), names)
     size = cfg.get("size", DEFAULT_SIZE)
     if isinstance(size, bool) or not isinstance(size, int | np.integer) or size <= 0:
@@ -250,6 +251,8 @@ def _kind(key, cfg, names, rng):
     if period is not None:
         period = _number(f"{key}.period", period, 0.0, low_open=True)
     kind = _Kind(adj, int(size), period)
+    if cfg.get("extra_delay") is not None:
+        kind.extra_delay = _ExtraDelay(cfg["extra_delay"], rng)
     fault = cfg.get("fault")
     if fault is None:
         return kind
@@ -388,7 +391,8 @@ class AcousticChannel:
         targets, d = targets[~lost], d[~lost]
         if targets.size == 0:
             return
-        arrivals = start + airtime + d / self.sound_speed + self._extra(t, targets.size)
+        extra = spec.extra_delay if spec.extra_delay is not None else self._extra
+        arrivals = start + airtime + d / self.sound_speed + extra(t, targets.size)
         order = np.argsort(arrivals, kind="stable")
         targets, arrivals = targets[order], arrivals[order]
         gains = None

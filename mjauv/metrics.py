@@ -2,7 +2,8 @@
 
 Formation error of a follower: the distance from its slot, the leader's position plus
 its offset rotated by the leader reference's yaw (path frame: x along track, y to the
-left, z up).  The fleet's formation error at a time is the largest follower error.
+left, z up), or not rotated when the scenario's offsets are in world axes.  The fleet's
+formation error at a time is the largest follower error.
 """
 from __future__ import annotations
 

@@ -31,6 +31,12 @@ I_POS, I_QUAT, I_NU, I_FIN, I_RPM, I_TUN = 0, 3, 7, 13, 17, 18
 N_STATE = 22
 
 
+def _cross(a, b):
+    """Cross product of two 3-vectors (np.cross is slow for single vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def _skew(a):
     return np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
 
@@ -146,7 +152,7 @@ class ReferenceModel:
             omega = nu_r[3:]
             half_rho_S = 0.5 * c["rho"] * c["fin_area"]
             for i in range(N_FIN):
-                vf = nu_r[:3] + np.cross(omega, self.fin_r[i])
+                vf = nu_r[:3] + _cross(omega, self.fin_r[i])
                 un, vn = vf[0], vf @ self.fin_n[i]
                 U2 = un * un + vn * vn
                 if U2 < 1e-12:
@@ -155,7 +161,7 @@ class ReferenceModel:
                 alpha = math.atan2(math.sin(alpha), math.cos(alpha))
                 F = half_rho_S * self.lift_coefficient(alpha) * U2 * self.fin_n[i]
                 tau[:3] += F
-                tau[3:] += np.cross(self.fin_r[i], F)
+                tau[3:] += _cross(self.fin_r[i], F)
         # propeller (thrust along +x on the axis, torque about -x for forward thrust)
         n = rpm / 60.0
         D = c["prop_diameter"]
@@ -169,21 +175,21 @@ class ReferenceModel:
             for i in range(N_TUNNEL):
                 F = tunnels[i] * self.tun_n[i]
                 tau[:3] += F
-                tau[3:] += np.cross(self.tun_r[i], F)
+                tau[3:] += _cross(self.tun_r[i], F)
         return tau
 
     def restoring(self, R):
         """Weight at CG and buoyancy at CB as body force/moment (FRD), NED z down."""
         down = R.T @ np.array([0.0, 0.0, 1.0])
         f = (self.W - self.B) * down
-        return np.concatenate([f, np.cross(self.rg, self.W * down)])
+        return np.concatenate([f, _cross(self.rg, self.W * down)])
 
     def coriolis_rb(self, nu):
         """C_RB(nu) nu of the rigid body about CB (Fossen 2011, eq. 3.60 form)."""
         v, w = nu[:3], nu[3:]
         m, rg = self.m, self.rg
-        f = m * (np.cross(w, v) + np.cross(w, np.cross(w, rg)))
-        t = np.cross(w, self.I @ w) + m * np.cross(rg, np.cross(w, v))
+        f = m * (_cross(w, v) + _cross(w, _cross(w, rg)))
+        t = _cross(w, self.I @ w) + m * _cross(rg, _cross(w, v))
         return np.concatenate([f, t])
 
     def accelerations(self, x, cmd: Commands, extra_tau=None):
@@ -198,7 +204,7 @@ class ReferenceModel:
         tau += self.restoring(R) - self.coriolis_rb(nu)
         if extra_tau is not None:
             tau = tau + extra_tau
-        a_c = np.concatenate([np.cross(nu[3:], vc), np.zeros(3)])
+        a_c = np.concatenate([_cross(nu[3:], vc), np.zeros(3)])
         return self.M_inv @ (tau - self.MA @ a_c)
 
     def derivative(self, t, x, cmd: Commands):

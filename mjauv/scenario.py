@@ -33,7 +33,7 @@ __all__ = [
     "CommunicationConfig", "ControllerConfig", "Expectations", "Scenario",
     "load_scenario", "scenario_from_dict",
     "INTEGRATORS", "ROLES", "LEADER_TYPES", "DELAY_DISTRIBUTIONS", "LOSS_MODELS",
-    "FAULT_MODES", "DEFAULT_CONTROLLER", "virtual_leader_name",
+    "FAULT_MODES", "DEFAULT_CONTROLLER", "virtual_leader_name", "OFFSET_FRAMES",
 ]
 
 INTEGRATORS = ("RK4", "Euler", "implicitfast")
@@ -43,6 +43,7 @@ DELAY_DISTRIBUTIONS = ("uniform", "normal", "exponential")
 LOSS_MODELS = ("bernoulli", "gilbert_elliott")
 FAULT_MODES = ("constant", "random")
 DIRECTIONS = ("ccw", "cw")
+OFFSET_FRAMES = ("path", "world")
 DEFAULT_CONTROLLER = "leader_follower_los"
 PERIOD_TOLERANCE = 1e-9  # s: control period vs whole number of physics steps
 
@@ -97,6 +98,7 @@ class LeaderConfig:
     type: str          # circle | helix | line | waypoints | lawnmower | exosystem
     virtual: bool      # True: a virtual reference point leads; False: the leader vehicle
     params: dict       # validated, SI, radians (see docs/scenarios.md)
+    offset_frame: str = "path"   # vehicles' offsets: "path" (x along track, y left) | "world"
 
 
 @dataclass(frozen=True)
@@ -581,13 +583,15 @@ def _leader(ctx: _Ctx, data: dict, vehicles: tuple, env: EnvironmentConfig,
         return None
     t = ctx.section(data, p)
     if "type" not in t:
-        ctx.keys(t, p, ("type", "virtual", *sorted({k for v in _LEADER_PARAMS.values()
-                                                    for k in v})))
+        ctx.keys(t, p, ("type", "virtual", "offset_frame",
+                        *sorted({k for v in _LEADER_PARAMS.values() for k in v})))
     kind = ctx.get(t, p, "type", ctx.choice, options=LEADER_TYPES, what="leader type",
                    missing="required key is missing; expected one of: "
                    + ", ".join(LEADER_TYPES))
-    ctx.keys(t, p, ("type", "virtual", *_LEADER_PARAMS[kind]))
+    ctx.keys(t, p, ("type", "virtual", "offset_frame", *_LEADER_PARAMS[kind]))
     virtual = ctx.get(t, p, "virtual", ctx.boolean, not leads)
+    offset_frame = ctx.get(t, p, "offset_frame", ctx.choice, "path", options=OFFSET_FRAMES,
+                           what="offset frame")
     if virtual and leads:
         raise ctx.error(f"{p}.virtual", f"must be false: vehicles[{leads[0]}] "
                         f"({vehicles[leads[0]].name!r}) has role 'leader' and tracks the "
@@ -672,7 +676,7 @@ def _leader(ctx: _Ctx, data: dict, vehicles: tuple, env: EnvironmentConfig,
         params["C"] = get("C", ctx.matrix, rows=3, cols=n,
                           what=f"a 3 x {n} array of numbers (3 rows of n = {n}, the size "
                                "of leader.A)")
-    return LeaderConfig(type=kind, virtual=virtual, params=params)
+    return LeaderConfig(type=kind, virtual=virtual, params=params, offset_frame=offset_frame)
 
 
 def _communication(ctx: _Ctx, t: dict, vehicles: tuple, leader: LeaderConfig | None,
@@ -690,7 +694,7 @@ def _communication(ctx: _Ctx, t: dict, vehicles: tuple, leader: LeaderConfig | N
         names = [v.name for v in vehicles]
         if leader is not None and leader.virtual:
             names.append(virtual_leader_name(vehicles))
-        messages = _messages(ctx, t["messages"], f"{p}.messages", names)
+        messages = _messages(ctx, t["messages"], f"{p}.messages", names, sim)
     else:
         messages = d.message_types
     return CommunicationConfig(range=rng, sound_speed=sound, extra_delay=delay, loss=loss,
@@ -757,10 +761,10 @@ def _loss(ctx: _Ctx, value, key: str) -> dict:
     return out
 
 
-_MESSAGE_KEYS = ("type", "period", "size", "topology", "fault")
+_MESSAGE_KEYS = ("type", "period", "size", "topology", "fault", "extra_delay")
 
 
-def _messages(ctx: _Ctx, value, key: str, names: list) -> dict:
+def _messages(ctx: _Ctx, value, key: str, names: list, sim: SimulationConfig) -> dict:
     if not isinstance(value, (list, tuple)) or not all(isinstance(m, dict) for m in value):
         raise ctx.error(key, "must be an array of tables ([[communication.messages]])", value)
     out: dict = {}
@@ -779,6 +783,9 @@ def _messages(ctx: _Ctx, value, key: str, names: list) -> dict:
         topology = _topology(ctx, m.get("topology", "in_range"), f"{p}.topology", names)
         fault = _fault(ctx, m["fault"], f"{p}.fault") if "fault" in m else None
         out[kind] = {"period": period, "size": size, "topology": topology, "fault": fault}
+        if "extra_delay" in m:       # this type's own extra delay, instead of the channel's
+            out[kind]["extra_delay"] = _extra_delay(ctx, m["extra_delay"],
+                                                    f"{p}.extra_delay", sim)
     return out
 
 

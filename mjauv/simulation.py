@@ -442,7 +442,9 @@ class Simulation:
         followers = np.array([i for i, r in enumerate(self.roles) if r == "follower"], int)
         has_leader = sc.leader is not None or self.leader_vehicle >= 0
         ex = sc.expect
-        met = metrics.compute(s["t"], s["position"], s["leader_position"], s["path_yaw"],
+        world_offsets = sc.leader is not None and sc.leader.offset_frame == "world"
+        slot_yaw = np.zeros_like(s["path_yaw"]) if world_offsets else s["path_yaw"]
+        met = metrics.compute(s["t"], s["position"], s["leader_position"], slot_yaw,
                               self.offsets, followers if has_leader else np.array([], int),
                               s["commands"], self.ctrl_limit[0] if self.n else np.ones(9),
                               settling_band=(ex.settling_band if ex.settling_band is not None
