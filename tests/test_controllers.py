@@ -26,3 +26,28 @@ def test_unknown_controller_name_is_one_line():
     with pytest.raises(MjauvError) as e:
         controllers.get("pid_of_dreams")
     assert "unknown controller 'pid_of_dreams'" in str(e.value) and "\n" not in str(e.value)
+
+
+def test_yan2017_needs_the_fully_actuated_hull():
+    sc = scenario_from_dict({
+        "simulation": {"duration": 1.0},
+        "leader": {"type": "line", "virtual": True, "start": [0, 0, -5], "speed": 0.2},
+        "vehicles": [{"name": "a", "model": "remus100", "position": [0, 0, -5]}],
+        "controller": {"name": "yan2017_consensus"},
+    })
+    with pytest.raises(MjauvError, match="needs model remus100_hover"):
+        Simulation(sc)
+
+
+def test_message_type_can_carry_its_own_delay():
+    from mjauv.channel import AcousticChannel
+    ch = AcousticChannel(2, ["a", "b"], sound_speed=1500.0, extra_delay=0.1,
+                         message_types={"position": {"period": 1.0},
+                                        "velocity": {"period": 1.0, "extra_delay": 0.5}})
+    pos = [[0.0, 0.0, -5.0], [15.0, 0.0, -5.0]]             # 10 ms of travel
+    ch.deliver(0.0, pos)
+    ch.send(0.0, 0, "position", {"x": 1})
+    ch.send(0.0, 0, "velocity", {"v": 1})
+    got = {m.kind: m.arrival_time for m in ch.deliver(1.0, pos)[1]}
+    assert got["position"] == pytest.approx(0.11)
+    assert got["velocity"] == pytest.approx(0.51)

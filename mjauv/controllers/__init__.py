@@ -118,4 +118,4 @@ def get(name: str) -> type:
 
 
 def _load_builtin():
-    from mjauv.controllers import hover_slot, leader_follower  # noqa: F401
+    from mjauv.controllers import consensus_delay, hover_slot, leader_follower  # noqa: F401
