@@ -91,6 +91,7 @@ class VehicleConfig:
     offset: tuple = (0.0, 0.0, 0.0)  # m, leader's path frame: x along, y left, z up
     noise: SensorNoise = SensorNoise()
     gains: dict = field(default_factory=dict)      # per-vehicle controller gain overrides
+    mass_scale: float = 1.0        # rigid-body mass and inertia factor (heterogeneous fleets)
 
 
 @dataclass(frozen=True)
@@ -462,7 +463,7 @@ def _depth_ok(ctx: _Ctx, key: str, pos: tuple, env: EnvironmentConfig, value) ->
 
 _VEHICLE_KEYS = ("name", "model", "role", "position", "yaw_deg", "pitch_deg", "roll_deg",
                  "speed", "rpm", "coefficients", "fin_model", "overrides", "scale", "offset",
-                 "noise", "gains")
+                 "noise", "gains", "mass_scale")
 _NOISE_KEYS = ("gyro_std", "accel_std", "depth_std", "heading_std_deg", "dvl_std",
                "position_std", "dvl_rate", "position_rate")
 
@@ -528,10 +529,12 @@ def _vehicle(ctx: _Ctx, t: dict, p: str, env: EnvironmentConfig) -> VehicleConfi
                      what="[along, left, up] in m")
     noise = _noise(ctx, ctx.get(t, p, "noise", ctx.table, {}), f"{p}.noise")
     gains = copy.deepcopy(ctx.get(t, p, "gains", ctx.table, {}))
+    mass_scale = ctx.get(t, p, "mass_scale", ctx.number, 1.0, gt=0)
     return VehicleConfig(name=name, model=model, role=role, position=position, yaw=yaw,
                          pitch=pitch, roll=roll, speed=speed, rpm=rpm,
                          coefficients=coefficients, fin_model=fin_model, overrides=overrides,
-                         scale=scale, offset=offset, noise=noise, gains=gains)
+                         scale=scale, offset=offset, noise=noise, gains=gains,
+                         mass_scale=mass_scale)
 
 
 def _coefficient_table(ctx: _Ctx, t: dict, p: str, which: str, names, bounds) -> dict:

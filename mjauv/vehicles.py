@@ -263,14 +263,16 @@ def _tunnel_sites(name: str) -> str:
 
 def vehicle_xml(variant: str = "remus100", coefficient_set: str = "adjusted",
                 fin_model: str = "surfaces", current=(0.0, 0.0, 0.0),
-                hydrodynamics: bool = True, overrides: dict | None = None) -> str:
+                hydrodynamics: bool = True, overrides: dict | None = None,
+                mass_scale: float = 1.0) -> str:
     """MJCF text of one vehicle, a free body named after the variant.
 
     ``variant``: remus100 (propeller and four fins, as built) or remus100_hover (plus two
     lateral and two vertical tunnel thrusters).  ``current``: constant water velocity,
     world frame (m/s), until the simulation sets another.  ``hydrodynamics=False``
     leaves the plugin out (a bare rigid body, for benchmarks).  ``overrides``: see
-    plugin_config.
+    plugin_config.  ``mass_scale`` multiplies the rigid-body mass and inertia (and so the
+    weight; buoyancy is a coefficient, ``overrides={"buoyancy": ...}``).
     """
     if variant not in VARIANTS:
         raise MjauvError(f"unknown vehicle {variant!r}; expected one of: " + ", ".join(VARIANTS))
@@ -286,10 +288,12 @@ def vehicle_xml(variant: str = "remus100", coefficient_set: str = "adjusted",
     plugin = '<plugin instance="hydro"/>' if hydrodynamics else ""
 
     # inertia about the CG for MuJoCo (Prestero gives it about the CB), FLU
-    m = mp["mass"]
+    if not mass_scale > 0:
+        raise MjauvError(f"mass_scale must be > 0, got {mass_scale}")
+    m = mp["mass"] * mass_scale
     cg_flu = (mp["cg"][0], -mp["cg"][1], -mp["cg"][2])
     r2 = sum(c * c for c in cg_flu)
-    I_cg = [mp["inertia_cb"][i] - m * (r2 - cg_flu[i] ** 2) for i in range(3)]
+    I_cg = [mass_scale * mp["inertia_cb"][i] - m * (r2 - cg_flu[i] ** 2) for i in range(3)]
 
     fin_sites, fin_geoms = _fin_sites_and_geoms(name)
     pr, fins, tun = data["propeller"], data["fins"], data["tunnel"]

@@ -77,7 +77,8 @@ def build(scenario) -> World:
     try:
         for v in scenario.vehicles:
             child = mujoco.MjSpec.from_string(vehicles.vehicle_xml(
-                v.model, v.coefficients, v.fin_model, overrides=_vehicle_overrides(v)))
+                v.model, v.coefficients, v.fin_model, overrides=_vehicle_overrides(v),
+                mass_scale=v.mass_scale))
             child.meshdir = meshdir
             R = frames.quat_to_mat(_quat_zyx(v.yaw, v.pitch, v.roll))
             frame = spec.worldbody.add_frame(pos=list(v.position),

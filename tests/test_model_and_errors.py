@@ -146,3 +146,32 @@ def test_cli_bad_variant_is_one_line_exit_2():
     assert r.stderr.strip().splitlines() == [
         "mjauv: error: unknown vehicle 'remus200'; expected one of: remus100, remus100_hover"]
     assert r.stdout == ""
+
+
+def test_mass_scale_scales_mass_and_inertia_and_the_plugin_follows():
+    """Heterogeneous hulls: the plugin's rigid-body mass comes from the MJCF, so a scaled
+    hull still accelerates by (M_RB + M_A)^-1 under a known force."""
+    import mujoco as mj
+    base = vehicles.load_model()
+    spec = mj.MjSpec.from_string(vehicles.vehicle_xml(mass_scale=1.2))
+    spec.meshdir = str(FOLDER / "meshes")
+    heavy = spec.compile()
+    b = mj.mj_name2id(base, mj.mjtObj.mjOBJ_BODY, "remus100")
+    assert heavy.body_mass[b] == pytest.approx(1.2 * base.body_mass[b])
+    I_cb = heavy.body_inertia[b] + heavy.body_mass[b] * np.array([0.0196**2, 0.0196**2, 0])
+    np.testing.assert_allclose(I_cb, 1.2 * np.array([0.177, 3.45, 3.45]))
+    MA = ReferenceModel().MA
+    for m, scale in ((base, 1.0), (heavy, 1.2)):
+        d = mj.MjData(m)
+        mj.mj_forward(m, d)
+        a0 = d.qacc[0]
+        d.qfrc_applied[0] = 10.0                  # world x = body x (level, heading east)
+        mj.mj_forward(m, d)
+        mass, zg = m.body_mass[b], 0.0196
+        S = np.array([[0, -zg, 0], [zg, 0, 0], [0, 0, 0]])      # skew(r_g), FRD
+        MRB = np.block([[mass * np.eye(3), -mass * S],
+                        [mass * S, scale * np.diag([0.177, 3.45, 3.45])]])
+        expected = np.linalg.solve(MRB + MA, [10.0, 0, 0, 0, 0, 0])[0]
+        assert d.qacc[0] - a0 == pytest.approx(expected, rel=1e-9)
+    with pytest.raises(MjauvError, match="mass_scale must be > 0"):
+        vehicles.vehicle_xml(mass_scale=0.0)
