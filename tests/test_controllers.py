@@ -51,3 +51,14 @@ def test_message_type_can_carry_its_own_delay():
     got = {m.kind: m.arrival_time for m in ch.deliver(1.0, pos)[1]}
     assert got["position"] == pytest.approx(0.11)
     assert got["velocity"] == pytest.approx(0.51)
+
+
+def test_chen_smc_needs_the_fully_actuated_hull():
+    sc = scenario_from_dict({
+        "simulation": {"duration": 1.0},
+        "leader": {"type": "line", "virtual": True, "start": [0, 0, -5], "speed": 0.2},
+        "vehicles": [{"name": "a", "model": "remus100", "position": [0, 0, -5]}],
+        "controller": {"name": "chen_smc"},
+    })
+    with pytest.raises(MjauvError, match="needs model remus100_hover"):
+        Simulation(sc)

@@ -117,5 +117,10 @@ def get(name: str) -> type:
     return _REGISTRY[name]
 
 
+_BUILTIN = ("chen_smc", "consensus_delay", "hover_slot", "leader_follower")
+
+
 def _load_builtin():
-    from mjauv.controllers import consensus_delay, hover_slot, leader_follower  # noqa: F401
+    import importlib
+    for module in _BUILTIN:
+        importlib.import_module(f"mjauv.controllers.{module}")
