@@ -11,6 +11,7 @@ import math
 import os
 import sys
 
+from mjauv._atomic import atomic_path
 from mjauv.errors import MjauvError
 
 
@@ -98,13 +99,11 @@ def _run_maneuver(args) -> int:
 
 def _write_csv(path, series):
     keys = list(series)
-    tmp = path + ".part"
-    with open(tmp, "w", newline="") as f:
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(keys)
         for row in zip(*(series[k] for k in keys), strict=True):
             w.writerow([f"{x:.9g}" for x in row])
-    os.replace(tmp, path)
 
 
 SCENARIOS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
@@ -183,10 +182,8 @@ def _run_scenario(args) -> int:
                            settling_band=(scenario.expect.settling_band
                                           or scenario.expect.formation_error_final))
     if args.summary:
-        tmp = args.summary + ".part"
-        with open(tmp, "w") as f:
+        with atomic_path(args.summary) as tmp, open(tmp, "w") as f:
             json.dump(result.summary, f, indent=2, default=_json_default, allow_nan=False)
-        os.replace(tmp, args.summary)
     _print_summary(result)
     return 0 if result.passed else 1
 

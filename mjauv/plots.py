@@ -43,11 +43,11 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 import zipfile
 
 import numpy as np
 
+from mjauv._atomic import atomic_path
 from mjauv.errors import MjauvError
 
 FORMAT_VERSION = 1
@@ -85,21 +85,11 @@ def save_series(result, path) -> None:
     arrays["summary_json"] = np.array([json.dumps(summary, default=_json_default)])
     arrays["names"] = np.array(_vehicle_names(summary, _vehicle_count(series)), dtype=str)
     path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
     try:
-        fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".part",
-                                   dir=folder)
+        with atomic_path(path) as tmp, open(tmp, "wb") as f:
+            np.savez_compressed(f, **arrays)
     except OSError as e:
         raise MjauvError(f"{path}: cannot write the series file ({e.strerror})") from None
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez_compressed(f, **arrays)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
 
 
 def load_series(path) -> tuple[dict, dict]:
@@ -222,17 +212,8 @@ def plot_run(series, summary, out_dir, *, settling_band=None) -> list[str]:
 
 
 def _save(fig, path):
-    fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".part",
-                               dir=os.path.dirname(os.path.abspath(path)))
-    try:
-        with os.fdopen(fd, "wb") as f:
-            fig.savefig(f, format="png")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        fig.savefig(f, format="png")
 
 
 # --------------------------------------------------------------------------- helpers

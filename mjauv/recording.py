@@ -5,33 +5,25 @@ per-sample logging.  World frame ENU (x east, y north, z up), as in MuJoCo.
 """
 from __future__ import annotations
 
-import os
-import tempfile
 from contextlib import contextmanager
 
 import numpy as np
 import rerun as rr
 
+from mjauv._atomic import atomic_path
+
 
 @contextmanager
 def recording(path: str, application_id: str = "mjauv"):
     """A RecordingStream saving to ``path``; the file is moved into place on success."""
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(suffix=".rrd", dir=folder)
-    os.close(fd)
-    rec = rr.RecordingStream(application_id)
-    try:
-        rec.save(tmp)
-        yield rec
-        rec.flush()
-        rec.disconnect()
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        rec.disconnect()
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    with atomic_path(path, suffix=".rrd") as tmp:
+        rec = rr.RecordingStream(application_id)
+        try:
+            rec.save(tmp)
+            yield rec
+            rec.flush()
+        finally:
+            rec.disconnect()
 
 
 def send_scalars(rec: rr.RecordingStream, entity: str, t, values) -> None:

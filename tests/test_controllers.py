@@ -11,12 +11,13 @@ def test_builtin_controllers_are_registered():
     assert {"leader_follower_los", "hover_slot"} <= set(controllers.available())
 
 
-def test_hover_slot_needs_the_fully_actuated_hull():
+@pytest.mark.parametrize("name", ["hover_slot", "yan2017_consensus", "chen_smc"])
+def test_wrench_laws_need_the_fully_actuated_hull(name):
     sc = scenario_from_dict({
         "simulation": {"duration": 1.0},
         "leader": {"type": "line", "virtual": True, "start": [0, 0, -5], "speed": 0.2},
         "vehicles": [{"name": "a", "model": "remus100", "position": [0, 0, -5]}],
-        "controller": {"name": "hover_slot"},
+        "controller": {"name": name},
     })
     with pytest.raises(MjauvError, match="needs model remus100_hover"):
         Simulation(sc)
@@ -26,17 +27,6 @@ def test_unknown_controller_name_is_one_line():
     with pytest.raises(MjauvError) as e:
         controllers.get("pid_of_dreams")
     assert "unknown controller 'pid_of_dreams'" in str(e.value) and "\n" not in str(e.value)
-
-
-def test_yan2017_needs_the_fully_actuated_hull():
-    sc = scenario_from_dict({
-        "simulation": {"duration": 1.0},
-        "leader": {"type": "line", "virtual": True, "start": [0, 0, -5], "speed": 0.2},
-        "vehicles": [{"name": "a", "model": "remus100", "position": [0, 0, -5]}],
-        "controller": {"name": "yan2017_consensus"},
-    })
-    with pytest.raises(MjauvError, match="needs model remus100_hover"):
-        Simulation(sc)
 
 
 def test_message_type_can_carry_its_own_delay():
@@ -52,13 +42,3 @@ def test_message_type_can_carry_its_own_delay():
     assert got["position"] == pytest.approx(0.11)
     assert got["velocity"] == pytest.approx(0.51)
 
-
-def test_chen_smc_needs_the_fully_actuated_hull():
-    sc = scenario_from_dict({
-        "simulation": {"duration": 1.0},
-        "leader": {"type": "line", "virtual": True, "start": [0, 0, -5], "speed": 0.2},
-        "vehicles": [{"name": "a", "model": "remus100", "position": [0, 0, -5]}],
-        "controller": {"name": "chen_smc"},
-    })
-    with pytest.raises(MjauvError, match="needs model remus100_hover"):
-        Simulation(sc)

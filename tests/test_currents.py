@@ -284,7 +284,7 @@ def test_arrows_cover_the_extent(extent):
     f = vortex()
     pts, vec = f.arrows(0.0, extent)
     lo, hi = np.array(extent, float).T
-    assert 1 <= len(pts) <= 200 and pts.shape == vec.shape == (len(pts), 3)
+    assert len(pts) >= 1 and len(pts) <= 200 and pts.shape == vec.shape == (len(pts), 3)
     assert np.all(pts >= lo) and np.all(pts <= hi)
     np.testing.assert_allclose(vec, f.velocity(0.0, pts))
     if extent[0] == (-100, 100):
