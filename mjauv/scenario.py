@@ -137,6 +137,10 @@ class Expectations:
     tracking_error_final: float | None = None        # m
     min_separation: float | None = None              # m
     no_collision: bool = False
+    # what a law does where it fails (the *_paper scenarios record the measured truth):
+    formation_error_final_min: float | None = None   # m, at least this bad at the end
+    saturation_time_min: float | None = None         # s, some vehicle saturated this long
+    collisions_min: int | None = None                # at least this many contact pairs
 
 
 @dataclass(frozen=True)
@@ -884,7 +888,8 @@ def _controller(ctx: _Ctx, t: dict, vehicles: tuple) -> ControllerConfig:
 
 _EXPECT_KEYS = ("formation_error_final", "settling_time", "settling_band",
                 "peak_error_after_settling", "tracking_error_final", "min_separation",
-                "no_collision")
+                "no_collision", "formation_error_final_min", "saturation_time_min",
+                "collisions_min")
 
 
 def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
@@ -921,7 +926,18 @@ def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
         raise ctx.error(f"{p}.min_separation", "needs at least two vehicles",
                         t["min_separation"])
     no_collision = ctx.get(t, p, "no_collision", ctx.boolean, False)
+    final_min = metres("formation_error_final_min")
+    if final_min is not None and (leader is None or not followers):
+        raise ctx.error(f"{p}.formation_error_final_min", "needs a [leader] and at least one "
+                        "follower", t["formation_error_final_min"])
+    saturation_min = ctx.get(t, p, "saturation_time_min", ctx.number, None, gt=0,
+                             le=sim.duration, unit="s, at most simulation.duration")
+    collisions_min = ctx.get(t, p, "collisions_min", ctx.integer, None, gt=0)
+    if collisions_min is not None and no_collision:
+        raise ctx.error(f"{p}.collisions_min", "contradicts expect.no_collision = true",
+                        collisions_min)
     return Expectations(formation_error_final=final, settling_time=settling,
                         settling_band=band, peak_error_after_settling=peak,
                         tracking_error_final=tracking, min_separation=separation,
-                        no_collision=no_collision)
+                        no_collision=no_collision, formation_error_final_min=final_min,
+                        saturation_time_min=saturation_min, collisions_min=collisions_min)

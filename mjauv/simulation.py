@@ -456,6 +456,7 @@ class Simulation:
             met["tracking_error_final"] = float(track[s["t"] >= s["t"][-1] - 5.0].max())
         collisions = [e for e in self.events if e[1].startswith("collision")]
         met["collisions"] = len(collisions)
+        met["saturation_time_max"] = float(np.max(met["saturation_time"])) if self.n else 0.0
         summary_metrics = {k: _plain(v) for k, v in met.items()
                            if not isinstance(v, np.ndarray)}
         band = ex.settling_band if ex.settling_band is not None else ex.formation_error_final
@@ -518,6 +519,15 @@ class Simulation:
             check("min_separation", v, ex.min_separation, v is not None and v >= ex.min_separation)
         if ex.no_collision:
             check("no_collision", met["collisions"], 0, met["collisions"] == 0)
+
+        def at_least(key, value):                 # a failure the scenario records
+            thr = getattr(ex, key)
+            if thr is not None:
+                check(key, value, thr, value is not None and value >= thr)
+
+        at_least("formation_error_final_min", met.get("formation_error_final"))
+        at_least("saturation_time_min", met.get("saturation_time_max"))
+        at_least("collisions_min", met["collisions"])
         return out
 
 

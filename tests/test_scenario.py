@@ -411,3 +411,17 @@ def test_expressions_never_evaluate_code():
     assert not called & {"eval", "exec", "compile", "__import__"}
     f = parse_time_expression("1 + t")
     assert pickle.loads(pickle.dumps(f)) == f and pickle.loads(pickle.dumps(f))(1.0) == 2.0
+
+
+def test_at_least_expectations_load_and_contradictions_are_errors(tmp_path):
+    from mjauv.errors import MjauvError
+    from mjauv.scenario import load_scenario
+    base = ('[leader]\ntype = "line"\nstart = [0, 0, -5]\nspeed = 1.0\n\n'
+            '[[vehicles]]\nname = "a"\nposition = [0, 0, -5]\n\n[expect]\n')
+    f = tmp_path / "s.toml"
+    f.write_text(base + "formation_error_final_min = 10.0\nsaturation_time_min = 5.0\n")
+    ex = load_scenario(f).expect
+    assert ex.formation_error_final_min == 10.0 and ex.saturation_time_min == 5.0
+    f.write_text(base + "no_collision = true\ncollisions_min = 1\n")
+    with pytest.raises(MjauvError, match="expect.collisions_min: contradicts"):
+        load_scenario(f)
