@@ -913,10 +913,12 @@ def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
                             "expect.formation_error_final (the band that counts as settled)",
                             t[k])
     followers = sum(v.role == "follower" for v in vehicles)
+    relative = leader is None and len(vehicles) >= 2     # leaderless: shape about the centroid
     for k in ("formation_error_final", "settling_time", "peak_error_after_settling"):
-        if k in t and (leader is None or not followers):
-            raise ctx.error(f"{p}.{k}", "needs a [leader] and at least one follower (the "
-                            "formation error is each follower's distance to its slot)", t[k])
+        if k in t and not relative and (leader is None or not followers):
+            raise ctx.error(f"{p}.{k}", "needs a [leader] and at least one follower, or two "
+                            "vehicles without a leader (the formation error is each "
+                            "vehicle's distance to its slot)", t[k])
     tracking = metres("tracking_error_final")
     if tracking is not None and (leader is None or leader.virtual):
         raise ctx.error(f"{p}.tracking_error_final", "needs a vehicle with role = 'leader' "
@@ -927,7 +929,7 @@ def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
                         t["min_separation"])
     no_collision = ctx.get(t, p, "no_collision", ctx.boolean, False)
     final_min = metres("formation_error_final_min")
-    if final_min is not None and (leader is None or not followers):
+    if final_min is not None and not relative and (leader is None or not followers):
         raise ctx.error(f"{p}.formation_error_final_min", "needs a [leader] and at least one "
                         "follower", t["formation_error_final_min"])
     saturation_min = ctx.get(t, p, "saturation_time_min", ctx.number, None, gt=0,

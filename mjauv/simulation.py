@@ -444,7 +444,15 @@ class Simulation:
         ex = sc.expect
         world_offsets = sc.leader is not None and sc.leader.offset_frame == "world"
         slot_yaw = np.zeros_like(s["path_yaw"]) if world_offsets else s["path_yaw"]
-        met = metrics.compute(s["t"], s["position"], s["leader_position"], slot_yaw,
+        leader_position = s["leader_position"]
+        if not has_leader and self.n >= 2:
+            # a leaderless (relative) formation: every vehicle's slot is its offset (world
+            # axes) about the fleet's centroid, so the error measures the shape alone
+            followers = np.arange(self.n)
+            leader_position = s["position"].mean(axis=1) - self.offsets.mean(axis=0)
+            slot_yaw = np.zeros_like(s["path_yaw"])
+            has_leader = True
+        met = metrics.compute(s["t"], s["position"], leader_position, slot_yaw,
                               self.offsets, followers if has_leader else np.array([], int),
                               s["commands"], self.ctrl_limit[0] if self.n else np.ones(9),
                               settling_band=(ex.settling_band if ex.settling_band is not None

@@ -11,7 +11,8 @@ def test_builtin_controllers_are_registered():
     assert {"leader_follower_los", "hover_slot"} <= set(controllers.available())
 
 
-@pytest.mark.parametrize("name", ["hover_slot", "yan2017_consensus", "chen_smc"])
+@pytest.mark.parametrize("name", ["hover_slot", "yan2017_consensus", "chen_smc",
+                                  "yang2019_pch"])
 def test_wrench_laws_need_the_fully_actuated_hull(name):
     sc = scenario_from_dict({
         "simulation": {"duration": 1.0},
@@ -42,3 +43,14 @@ def test_message_type_can_carry_its_own_delay():
     assert got["position"] == pytest.approx(0.11)
     assert got["velocity"] == pytest.approx(0.51)
 
+
+
+def test_pch_edges_must_name_vehicles():
+    sc = scenario_from_dict({
+        "simulation": {"duration": 1.0},
+        "vehicles": [{"name": "a", "model": "remus100_hover", "position": [0, 0, -5]},
+                     {"name": "b", "model": "remus100_hover", "position": [5, 0, -5]}],
+        "controller": {"name": "yang2019_pch", "gains": {"edges": [["a", "c", 5.0, 0.0]]}},
+    })
+    with pytest.raises(MjauvError, match=r"gains.edges\[0\] must be \[tail, head, zx, zy\]"):
+        Simulation(sc)

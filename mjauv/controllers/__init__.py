@@ -117,7 +117,7 @@ def get(name: str) -> type:
     return _REGISTRY[name]
 
 
-_BUILTIN = ("chen_smc", "consensus_delay", "hover_slot", "leader_follower")
+_BUILTIN = ("chen_smc", "consensus_delay", "hover_slot", "leader_follower", "pch_formation")
 
 
 def _load_builtin():
