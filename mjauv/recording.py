@@ -137,6 +137,12 @@ def write_run(result, scenario, path: str) -> None:
                     if np.any(np.isfinite(s[key][:, i])):
                         send_scalars(rec, f"controller/{name}/{key.split('/', 1)[1]}", t,
                                      s[key][:, i])
+        if result.coverage_grid is not None:
+            # the searched region as a picture: covered cells light, gaps dark; row 0 is
+            # the region's near edge (across = 0), so flip for an image's top-down rows
+            grid = np.flipud(np.asarray(result.coverage_grid, bool))
+            rec.log("coverage/grid", rr.Image(np.where(grid, 230, 40).astype(np.uint8)),
+                    static=True)
         if result.events:
             et = np.array([e[0] for e in result.events])
             rec.send_columns("events", indexes=[rr.TimeColumn("time", duration=et)],

@@ -30,7 +30,7 @@ from mjauv.expressions import parse_time_expression
 
 __all__ = [
     "SimulationConfig", "SensorNoise", "VehicleConfig", "LeaderConfig", "EnvironmentConfig",
-    "CommunicationConfig", "ControllerConfig", "Expectations", "Scenario",
+    "CommunicationConfig", "ControllerConfig", "Expectations", "CoverageConfig", "Scenario",
     "load_scenario", "scenario_from_dict",
     "INTEGRATORS", "ROLES", "LEADER_TYPES", "DELAY_DISTRIBUTIONS", "LOSS_MODELS",
     "FAULT_MODES", "DEFAULT_CONTROLLER", "virtual_leader_name", "OFFSET_FRAMES",
@@ -141,6 +141,18 @@ class Expectations:
     formation_error_final_min: float | None = None   # m, at least this bad at the end
     saturation_time_min: float | None = None         # s, some vehicle saturated this long
     collisions_min: int | None = None                # at least this many contact pairs
+    coverage_min: float | None = None                # fraction of the [coverage] region
+
+
+@dataclass(frozen=True)
+class CoverageConfig:
+    """A rectangle to search (region searching): corner, sides, and the sensor swath."""
+    origin: tuple              # (x, y) m, world ENU: one corner
+    length: float              # m, along yaw
+    width: float               # m, to the left of yaw
+    yaw: float                 # rad (file key yaw_deg)
+    swath_half_width: float    # m, R: a track covers 2R
+    resolution: float = 1.0    # m, grid cell of the coverage metric
 
 
 @dataclass(frozen=True)
@@ -155,6 +167,7 @@ class Scenario:
     communication: CommunicationConfig
     controller: ControllerConfig
     expect: Expectations
+    coverage: CoverageConfig | None = None   # [coverage]: a region to search
 
 
 # --------------------------------------------------------------------------- entry points
@@ -378,7 +391,7 @@ def _hull_diameter() -> float:
 
 # --------------------------------------------------------------------------- sections
 _SECTIONS = ("scenario", "simulation", "vehicles", "leader", "environment", "communication",
-             "controller", "expect")
+             "controller", "expect", "coverage")
 
 
 def _build(data, shown: str, stored: str, stem: str) -> Scenario:
@@ -402,10 +415,29 @@ def _build(data, shown: str, stored: str, stem: str) -> Scenario:
     communication = _communication(ctx, ctx.section(data, "communication"), vehicles,
                                    leader, simulation)
     controller = _controller(ctx, ctx.section(data, "controller"), vehicles)
+    coverage = _coverage(ctx, data["coverage"]) if "coverage" in data else None
     expect = _expect(ctx, ctx.section(data, "expect"), simulation, vehicles, leader)
+    if expect.coverage_min is not None and coverage is None:
+        raise ctx.error("expect.coverage_min", "needs a [coverage] region",
+                        expect.coverage_min)
     return Scenario(name=name, description=description, path=stored, simulation=simulation,
                     vehicles=vehicles, leader=leader, environment=environment,
-                    communication=communication, controller=controller, expect=expect)
+                    communication=communication, controller=controller, expect=expect,
+                    coverage=coverage)
+
+
+def _coverage(ctx: _Ctx, t) -> CoverageConfig:
+    p = "coverage"
+    t = ctx.section({"coverage": t}, p)
+    ctx.keys(t, p, ("origin", "length", "width", "yaw_deg", "swath_half_width", "resolution"))
+    origin = ctx.get(t, p, "origin", lambda v, k: ctx.vector(v, k, n=2, what="[x, y] in m"))
+    return CoverageConfig(
+        origin=origin,
+        length=ctx.get(t, p, "length", ctx.number, gt=0, unit="m"),
+        width=ctx.get(t, p, "width", ctx.number, gt=0, unit="m"),
+        yaw=ctx.get(t, p, "yaw_deg", ctx.angle_deg, 0.0),
+        swath_half_width=ctx.get(t, p, "swath_half_width", ctx.number, gt=0, unit="m"),
+        resolution=ctx.get(t, p, "resolution", ctx.number, 1.0, gt=0, unit="m"))
 
 
 def _simulation(ctx: _Ctx, t: dict) -> SimulationConfig:
@@ -889,7 +921,7 @@ def _controller(ctx: _Ctx, t: dict, vehicles: tuple) -> ControllerConfig:
 _EXPECT_KEYS = ("formation_error_final", "settling_time", "settling_band",
                 "peak_error_after_settling", "tracking_error_final", "min_separation",
                 "no_collision", "formation_error_final_min", "saturation_time_min",
-                "collisions_min")
+                "collisions_min", "coverage_min")
 
 
 def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
@@ -938,8 +970,11 @@ def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
     if collisions_min is not None and no_collision:
         raise ctx.error(f"{p}.collisions_min", "contradicts expect.no_collision = true",
                         collisions_min)
+    coverage_min = ctx.get(t, p, "coverage_min", ctx.number, None, gt=0, le=1,
+                           unit="fraction of the [coverage] region")
     return Expectations(formation_error_final=final, settling_time=settling,
                         settling_band=band, peak_error_after_settling=peak,
                         tracking_error_final=tracking, min_separation=separation,
                         no_collision=no_collision, formation_error_final_min=final_min,
-                        saturation_time_min=saturation_min, collisions_min=collisions_min)
+                        saturation_time_min=saturation_min, collisions_min=collisions_min,
+                        coverage_min=coverage_min)

@@ -48,6 +48,7 @@ class Result:
     passed: bool = True
     diverged: bool = False
     current_field: list = field(default_factory=list, repr=False)  # (t, points, vectors)
+    coverage_grid: object = field(default=None, repr=False)  # bool (across, along) or None
 
 
 class Simulation:
@@ -462,6 +463,15 @@ class Simulation:
             track = np.linalg.norm(s["position"][:, self.leader_vehicle] - s["reference"], axis=1)
             s["tracking_error"] = track
             met["tracking_error_final"] = float(track[s["t"] >= s["t"][-1] - 5.0].max())
+        coverage_grid = None
+        if sc.coverage is not None:
+            from mjauv.coverage import Region, coverage_fraction
+            cv = sc.coverage
+            region = Region(origin=cv.origin, length=cv.length, width=cv.width, yaw=cv.yaw)
+            fraction, coverage_grid = coverage_fraction(
+                region, [s["position"][:, i, :2] for i in range(self.n)],
+                cv.swath_half_width, cv.resolution)
+            met["coverage"] = float(fraction)
         collisions = [e for e in self.events if e[1].startswith("collision")]
         met["collisions"] = len(collisions)
         met["saturation_time_max"] = float(np.max(met["saturation_time"])) if self.n else 0.0
@@ -503,7 +513,7 @@ class Simulation:
             summary["diverged"] = {"t": self.diverged[0], "vehicles": self.diverged[1],
                                    "non_finite": self.diverged[2]}
         return Result(summary, s, list(self.events), passed, self.diverged is not None,
-                      list(self._field))
+                      list(self._field), coverage_grid)
 
     def _expectations(self, met) -> dict:
         ex = self.scenario.expect
@@ -536,6 +546,7 @@ class Simulation:
         at_least("formation_error_final_min", met.get("formation_error_final"))
         at_least("saturation_time_min", met.get("saturation_time_max"))
         at_least("collisions_min", met["collisions"])
+        at_least("coverage_min", met.get("coverage"))
         return out
 
 

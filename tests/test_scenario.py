@@ -425,3 +425,23 @@ def test_at_least_expectations_load_and_contradictions_are_errors(tmp_path):
     f.write_text(base + "no_collision = true\ncollisions_min = 1\n")
     with pytest.raises(MjauvError, match="expect.collisions_min: contradicts"):
         load_scenario(f)
+
+
+def test_coverage_region_loads_and_coverage_min_needs_it(tmp_path):
+    import math
+
+    from mjauv.errors import MjauvError
+    from mjauv.scenario import load_scenario
+    f = tmp_path / "c.toml"
+    f.write_text('[[vehicles]]\nname = "a"\n\n[coverage]\norigin = [1, 2]\nlength = 10\n'
+                 'width = 5\nyaw_deg = 90\nswath_half_width = 2\n\n[expect]\ncoverage_min = 0.9\n')
+    sc = load_scenario(f)
+    assert sc.coverage.origin == (1.0, 2.0) and sc.coverage.yaw == pytest.approx(math.pi / 2)
+    assert sc.expect.coverage_min == 0.9
+    f.write_text('[[vehicles]]\nname = "a"\n\n[expect]\ncoverage_min = 0.9\n')
+    with pytest.raises(MjauvError, match=r"expect.coverage_min: needs a \[coverage\] region"):
+        load_scenario(f)
+    f.write_text('[[vehicles]]\nname = "a"\n\n[coverage]\norigin = [1, 2]\nlength = -1\n'
+                 'width = 5\nswath_half_width = 2\n')
+    with pytest.raises(MjauvError, match="coverage.length: must be a number > 0"):
+        load_scenario(f)

@@ -1,7 +1,8 @@
 """Region searching by cooperative path following on remus100 (after Chen et al. 2021).
 
 Each vehicle follows its own boustrophedon path (mjauv.coverage.plan_boustrophedon over
-the region in the gains), parametrised by arc length; a virtual target moves along it at
+the scenario's [coverage] region, or the region in the gains), parametrised by arc
+length; a virtual target moves along it at
 
     s' = max(0, v_s - c e + k_x x_e),   e = sum_j (s_i - s_j),
 
@@ -56,9 +57,15 @@ class RegionSearchLOS(Controller):
     def __init__(self, vehicle, gains, scenario):
         super().__init__(vehicle, gains, scenario)
         g = self.gains
-        paths = plan_boustrophedon(g["origin"], g["length"], g["width"],
-                                   g["swath_half_width"], len(scenario.vehicles),
-                                   g["min_turn_radius"], yaw=math.radians(g["yaw_deg"]))
+        cv = scenario.coverage
+        if cv is not None:                 # the scenario's [coverage] region, else the gains
+            region = (cv.origin, cv.length, cv.width, cv.swath_half_width, cv.yaw)
+        else:
+            region = (g["origin"], g["length"], g["width"], g["swath_half_width"],
+                      math.radians(g["yaw_deg"]))
+        origin, length, width, swath, yaw = region
+        paths = plan_boustrophedon(origin, length, width, swath, len(scenario.vehicles),
+                                   g["min_turn_radius"], yaw=yaw)
         self.path = paths[vehicle.index]
         self.dt = 1.0 / scenario.simulation.control_rate
         self.s = 0.0                          # arc length of the virtual target (m)
