@@ -67,8 +67,13 @@ class Controller:
     name = ""
     default_gains: dict = {}
     ground_truth = False
+    models: tuple = ()        # vehicle models the law can drive; () = any
 
     def __init__(self, vehicle, gains: dict, scenario):
+        if self.models and vehicle.model not in self.models:
+            raise MjauvError(f"controller {self.name!r} needs model "
+                             f"{' or '.join(self.models)}, vehicle {vehicle.name!r} is "
+                             f"{vehicle.model}")
         unknown = set(gains) - set(self.default_gains)
         if unknown:
             raise MjauvError(f"controller {self.name!r}: unknown gain(s) "

@@ -30,7 +30,7 @@ import numpy as np
 
 from mjauv import frames
 from mjauv.controllers import Command, Controller, Observation, register
-from mjauv.errors import MjauvError
+from mjauv.reference import ReferenceModel
 
 
 def _sig(x, a):
@@ -41,6 +41,7 @@ def _sig(x, a):
 @register
 class ChenSMC(Controller):
     name = "chen_smc"
+    models = ("remus100_hover",)
     default_gains = {
         "alpha": 0.9, "alpha1": 0.95, "alpha2": 0.9,
         "l1": 2.0, "l2": 26.0,          # observer (paper, example 1)
@@ -54,10 +55,6 @@ class ChenSMC(Controller):
 
     def __init__(self, vehicle, gains, scenario):
         super().__init__(vehicle, gains, scenario)
-        if vehicle.model != "remus100_hover":
-            raise MjauvError(f"controller 'chen_smc' needs model remus100_hover, vehicle "
-                             f"{vehicle.name!r} is {vehicle.model}")
-        from mjauv.reference import ReferenceModel
         self.model = ReferenceModel("remus100_hover")
         self.M = (self.model.MRB + self.model.MA)[:3, :3]
         self.dt = 1.0 / scenario.simulation.control_rate

@@ -30,7 +30,7 @@ import numpy as np
 
 from mjauv import frames
 from mjauv.controllers import Command, Controller, Observation, register
-from mjauv.errors import MjauvError
+from mjauv.reference import ReferenceModel
 
 
 def _outputs(obs: Observation):
@@ -52,6 +52,7 @@ def _outputs(obs: Observation):
 @register
 class Yan2017Consensus(Controller):
     name = "yan2017_consensus"
+    models = ("remus100_hover",)
     default_gains = {
         "k1": 0.243,            # position coupling (paper)
         "k2": 0.8757,           # velocity coupling (paper)
@@ -62,11 +63,6 @@ class Yan2017Consensus(Controller):
 
     def __init__(self, vehicle, gains, scenario):
         super().__init__(vehicle, gains, scenario)
-        if vehicle.model != "remus100_hover":
-            raise MjauvError(f"controller 'yan2017_consensus' needs model remus100_hover "
-                             f"(five commanded degrees of freedom), vehicle {vehicle.name!r} "
-                             f"is {vehicle.model}")
-        from mjauv.reference import ReferenceModel
         self.model = ReferenceModel("remus100_hover")
         self.dt = 1.0 / scenario.simulation.control_rate
         self.d = np.concatenate([np.asarray(vehicle.offset, float), [0.0, 0.0]])

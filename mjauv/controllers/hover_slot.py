@@ -26,6 +26,7 @@ def _yaw_matrix(yaw):
 @register
 class HoverSlot(Controller):
     name = "hover_slot"
+    models = ("remus100_hover",)
     default_gains = {
         "kp": [8.0, 16.0, 16.0],        # N/m, body x y z
         "kd": [30.0, 60.0, 60.0],       # N/(m/s)
@@ -38,10 +39,6 @@ class HoverSlot(Controller):
 
     def __init__(self, vehicle, gains, scenario):
         super().__init__(vehicle, gains, scenario)
-        if vehicle.model != "remus100_hover":
-            from mjauv.errors import MjauvError
-            raise MjauvError(f"controller 'hover_slot' needs model remus100_hover, vehicle "
-                             f"{vehicle.name!r} is {vehicle.model}")
         g = self.gains
         self.keeper = StationKeeper(tuple(g["kp"]), tuple(g["kd"]), tuple(g["ki"]),
                                     g["kp_attitude"], g["kd_attitude"], g["ki_attitude"])

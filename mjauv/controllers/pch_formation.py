@@ -32,6 +32,7 @@ import numpy as np
 from mjauv import frames
 from mjauv.controllers import Command, Controller, Observation, register
 from mjauv.errors import MjauvError
+from mjauv.reference import ReferenceModel
 
 
 def _yaw(R):
@@ -41,6 +42,7 @@ def _yaw(R):
 @register
 class PCHFormation(Controller):
     name = "yang2019_pch"
+    models = ("remus100_hover",)
     default_gains = {
         "k_w": 11.9577,                 # paper, LMI solution for faults in [0.1, 0.8]
         "d_z": 1.0,                     # edge damping D_z = d_z I (choice)
@@ -54,11 +56,6 @@ class PCHFormation(Controller):
 
     def __init__(self, vehicle, gains, scenario):
         super().__init__(vehicle, gains, scenario)
-        if vehicle.model != "remus100_hover":
-            raise MjauvError(f"controller 'yang2019_pch' needs model remus100_hover (surge, "
-                             f"sway and yaw commanded), vehicle {vehicle.name!r} is "
-                             f"{vehicle.model}")
-        from mjauv.reference import ReferenceModel
         self.model = ReferenceModel("remus100_hover")
         self.dt = 1.0 / scenario.simulation.control_rate
         index = {name: i for i, name in enumerate(vehicle.names)}
