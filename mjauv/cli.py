@@ -204,7 +204,8 @@ def _print_summary(result):
     m = s["metrics"]
     keys = [k for k in ("formation_error_final", "formation_error_max", "settling_time",
                         "formation_error_max_after_settling", "tracking_error_final",
-                        "min_separation", "collisions") if k in m]
+                        "min_separation", "collisions", "link_breaks",
+                        "disconnected_time_after_first") if k in m]
     for k in keys:
         v = m[k]
         shown = f"{v:10.3f}" if isinstance(v, float) else f"{'-' if v is None else v!s:>10}"

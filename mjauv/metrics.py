@@ -8,6 +8,7 @@ formation error at a time is the largest follower error.
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial.distance import pdist
 
 
@@ -37,6 +38,36 @@ def min_separation(positions):
     d = np.array([pdist(p).min() for p in positions])
     k = int(np.argmin(d))
     return float(d[k]), k
+
+
+def connectivity(t, positions, comm_range):
+    """The in-range graph over time: an edge wherever two hulls are closer than the
+    acoustic range (m).  Returns a dict: ``connected`` (K,) bool, the whole fleet one
+    component; ``first_connected_time`` (s, nan if never); ``disconnected_time_after_first``
+    (s the fleet spent split after it first connected); ``disconnections`` (times it
+    split); ``link_breaks`` (times a pair left each other's range after being in it)."""
+    K, n = positions.shape[:2]
+    iu = np.triu_indices(n, 1)
+    links = np.empty((K, len(iu[0])), bool)                     # (K, pairs) in range
+    connected = np.empty(K, bool)
+    for k in range(K):
+        links[k] = pdist(positions[k]) < comm_range
+        graph = np.zeros((n, n), bool)
+        graph[iu] = links[k]
+        connected[k] = connected_components(graph, directed=False)[0] == 1
+    link_breaks = int(np.sum(links[:-1] & ~links[1:]))
+    out = {"connected": connected, "link_breaks": link_breaks}
+    if not connected.any():
+        out.update(first_connected_time=float("nan"), disconnected_time_after_first=float("nan"),
+                   disconnections=0)
+        return out
+    k0 = int(np.argmax(connected))
+    after = connected[k0:]
+    dt = np.diff(t[k0:], append=t[-1])
+    out.update(first_connected_time=float(t[k0]),
+               disconnected_time_after_first=float(np.sum(dt[~after])),
+               disconnections=int(np.sum(after[:-1] & ~after[1:])))
+    return out
 
 
 def integral(t, x):

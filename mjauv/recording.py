@@ -127,6 +127,8 @@ def write_run(result, scenario, path: str) -> None:
         for key in ("formation_error", "tracking_error"):
             if key in s:
                 send_scalars(rec, f"errors/{key}", t, s[key])
+        if "connected" in s:            # 1 while the in-range graph is one component
+            send_scalars(rec, "graph/connected", t, s["connected"].astype(float))
         if "follower_errors" in s:
             followers = [v.name for v in scenario.vehicles if v.role == "follower"]
             for j, name in enumerate(followers):

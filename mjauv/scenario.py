@@ -142,6 +142,9 @@ class Expectations:
     saturation_time_min: float | None = None         # s, some vehicle saturated this long
     collisions_min: int | None = None                # at least this many contact pairs
     coverage_min: float | None = None                # fraction of the [coverage] region
+    stays_connected: bool = False        # the in-range graph never splits once connected
+    link_breaks_max: int | None = None   # pairs leaving each other's range at most this often
+    link_breaks_min: int | None = None   # ... at least this often (a law that loses the group)
 
 
 @dataclass(frozen=True)
@@ -921,7 +924,8 @@ def _controller(ctx: _Ctx, t: dict, vehicles: tuple) -> ControllerConfig:
 _EXPECT_KEYS = ("formation_error_final", "settling_time", "settling_band",
                 "peak_error_after_settling", "tracking_error_final", "min_separation",
                 "no_collision", "formation_error_final_min", "saturation_time_min",
-                "collisions_min", "coverage_min")
+                "collisions_min", "coverage_min", "stays_connected", "link_breaks_max",
+                "link_breaks_min")
 
 
 def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
@@ -972,9 +976,19 @@ def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
                         collisions_min)
     coverage_min = ctx.get(t, p, "coverage_min", ctx.number, None, gt=0, le=1,
                            unit="fraction of the [coverage] region")
+    stays_connected = ctx.get(t, p, "stays_connected", ctx.boolean, False)
+    breaks_max = ctx.get(t, p, "link_breaks_max", ctx.integer, None, ge=0)
+    breaks_min = ctx.get(t, p, "link_breaks_min", ctx.integer, None, gt=0)
+    for k, v in (("stays_connected", stays_connected), ("link_breaks_max", breaks_max),
+                 ("link_breaks_min", breaks_min)):
+        if v not in (None, False) and len(vehicles) < 2:
+            raise ctx.error(f"{p}.{k}", "needs at least two vehicles", t[k])
+    if breaks_max is not None and breaks_min is not None and breaks_min > breaks_max:
+        raise ctx.error(f"{p}.link_breaks_min", "contradicts expect.link_breaks_max", breaks_min)
     return Expectations(formation_error_final=final, settling_time=settling,
                         settling_band=band, peak_error_after_settling=peak,
                         tracking_error_final=tracking, min_separation=separation,
                         no_collision=no_collision, formation_error_final_min=final_min,
                         saturation_time_min=saturation_min, collisions_min=collisions_min,
-                        coverage_min=coverage_min)
+                        coverage_min=coverage_min, stays_connected=stays_connected,
+                        link_breaks_max=breaks_max, link_breaks_min=breaks_min)

@@ -472,6 +472,10 @@ class Simulation:
                 region, [s["position"][:, i, :2] for i in range(self.n)],
                 cv.swath_half_width, cv.resolution)
             met["coverage"] = float(fraction)
+        if self.n >= 2:                 # the in-range graph (the acoustic range)
+            conn = metrics.connectivity(s["t"], s["position"], sc.communication.range)
+            s["connected"] = conn.pop("connected")
+            met.update(conn)
         collisions = [e for e in self.events if e[1].startswith("collision")]
         met["collisions"] = len(collisions)
         met["saturation_time_max"] = float(np.max(met["saturation_time"])) if self.n else 0.0
@@ -537,6 +541,13 @@ class Simulation:
             check("min_separation", v, ex.min_separation, v is not None and v >= ex.min_separation)
         if ex.no_collision:
             check("no_collision", met["collisions"], 0, met["collisions"] == 0)
+        if ex.stays_connected:
+            v = met.get("disconnected_time_after_first", float("nan"))
+            check("stays_connected", v, 0.0, v == 0.0)
+        if ex.link_breaks_max is not None:
+            v = met.get("link_breaks")
+            check("link_breaks_max", v, ex.link_breaks_max,
+                  v is not None and v <= ex.link_breaks_max)
 
         def at_least(key, value):                 # a failure the scenario records
             thr = getattr(ex, key)
@@ -547,6 +558,7 @@ class Simulation:
         at_least("saturation_time_min", met.get("saturation_time_max"))
         at_least("collisions_min", met["collisions"])
         at_least("coverage_min", met.get("coverage"))
+        at_least("link_breaks_min", met.get("link_breaks"))
         return out
 
 
