@@ -122,7 +122,8 @@ def get(name: str) -> type:
     return _REGISTRY[name]
 
 
-_BUILTIN = ("chen_smc", "consensus_delay", "hover_slot", "leader_follower", "pch_formation",
+_BUILTIN = ("chen_smc", "consensus_delay", "flocking", "hover_slot", "leader_follower",
+            "pch_formation",
             "region_search")
 
 
