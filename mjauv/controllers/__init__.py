@@ -122,8 +122,8 @@ def get(name: str) -> type:
     return _REGISTRY[name]
 
 
-_BUILTIN = ("chen_smc", "consensus_delay", "hover_slot", "leader_follower", "pch_formation",
-            "region_search")
+_BUILTIN = ("chen_smc", "consensus_delay", "hover_slot", "leader_follower", "path_maneuvering",
+            "pch_formation", "region_search")
 
 
 def _load_builtin():
