@@ -13,8 +13,8 @@ every series array under its own key (``t``, ``position``, ``controller/<name>``
 A ``ManeuverResult`` can be saved too (its ``metrics`` and ``settings`` become the
 summary); ``plot_run`` draws scenario runs only.
 
-``plot_run(series, summary, out_dir)`` writes six PNG figures into ``out_dir`` and returns
-their paths, always the same six files whatever the run:
+``plot_run(series, summary, out_dir)`` writes seven PNG figures into ``out_dir`` and returns
+their paths, always the same seven files whatever the run:
 
 - ``trajectories.png``: plan view (x east, y north, equal aspect) of every track, the
   leader reference dashed, start (circle) and end (square) markers, the formation at a
@@ -31,6 +31,10 @@ their paths, always the same six files whatever the run:
   any of them is non-zero in any vehicle.
 - ``channel.png``: the number of directed links that delivered a message in each
   control period, and which links they were (one row per link, a mark per period).
+- ``path_following.png``: for path-following controllers that log them (``Command.log``
+  keys ``along_track_error``, ``cross_track_error``, ``path_parameter``; the region
+  search laws do), each vehicle's along- and cross-track errors (m) and path parameter
+  (m) against time, as cooperative path-following papers show; a note otherwise.
 
 One colour per vehicle in every figure (black: the reference and the fleet error).
 Drawn with matplotlib's object-oriented API on Agg canvases: headless, and pyplot is never
@@ -53,7 +57,7 @@ from mjauv.errors import MjauvError
 FORMAT_VERSION = 1
 _META = ("mjauv_series", "summary_json", "names")
 FIGURES = ("trajectories.png", "positions.png", "attitudes.png", "errors.png",
-           "actuators.png", "channel.png")
+           "actuators.png", "channel.png", "path_following.png")
 _COMMANDS = ("propeller", "fin_upper", "fin_lower", "fin_port", "fin_starboard",
              "tunnel_lateral_fore", "tunnel_vertical_fore", "tunnel_lateral_aft",
              "tunnel_vertical_aft")   # mjauv.simulation.COMMANDS (not imported: no MuJoCo)
@@ -184,7 +188,7 @@ class _Run:
 
 
 def plot_run(series, summary, out_dir, *, settling_band=None) -> list[str]:
-    """Write the six PNG figures (``FIGURES``) of a run into ``out_dir`` (created if
+    """Write the seven PNG figures (``FIGURES``) of a run into ``out_dir`` (created if
     needed); returns their paths.  ``settling_band`` (m) overrides the band read from the
     summary (``metrics.settling_band``), which a summary may not carry."""
     Figure, Canvas = _matplotlib()
@@ -197,7 +201,8 @@ def plot_run(series, summary, out_dir, *, settling_band=None) -> list[str]:
     drawers = {"trajectories.png": _trajectories, "positions.png": _positions,
                "attitudes.png": _attitudes,
                "errors.png": lambda fig, r: _errors(fig, r, settling_band),
-               "actuators.png": _actuators, "channel.png": _channel}
+               "actuators.png": _actuators, "channel.png": _channel,
+               "path_following.png": _path_following}
     paths = []
     with np.errstate(invalid="ignore", divide="ignore"):
         for name in FIGURES:
@@ -574,3 +579,34 @@ def _channel(fig, run):
     raster.set_ylabel("delivered (from → to)")
     raster.grid(alpha=0.3, axis="x")
     _time_axis(raster, run)
+
+
+# --------------------------------------------------------------------------- 7 path following
+_PATH_SIGNALS = (("along_track_error", "along-track error (m)"),
+                 ("cross_track_error", "cross-track error (m)"),
+                 ("path_parameter", "path parameter s (m)"))
+
+
+def _path_following(fig, run):
+    signals = [(key, label, np.asarray(run.s[f"controller/{key}"], float))
+               for key, label in _PATH_SIGNALS
+               if np.shape(run.s.get(f"controller/{key}")) == (run.K, run.n)]
+    if not signals:
+        _note(fig.add_subplot(), "no path-following signals logged by this controller\n"
+                                 "(along_track_error, cross_track_error, path_parameter)")
+        fig.suptitle(run.title("path following"))
+        return
+    fig.set_size_inches(8.0, 2.4 * len(signals) + 0.6)
+    axes = fig.subplots(len(signals), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, (key, label, x) in zip(axes, signals, strict=True):
+        for i in range(run.n):
+            ax.plot(run.t, x[:, i], color=run.colour(i), lw=1.0, label=run.names[i])
+        if key != "path_parameter":
+            ax.axhline(0.0, color="0.6", lw=0.6)
+            ax.set_yscale("symlog", linthresh=1.0)   # the transit and the settled metre
+
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    _legend(axes[0], loc="upper right", ncols=min(run.n, 4))
+    _time_axis(axes[-1], run)
+    fig.suptitle(run.title("path following"))
