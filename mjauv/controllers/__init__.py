@@ -123,8 +123,7 @@ def get(name: str) -> type:
 
 
 _BUILTIN = ("chen_smc", "consensus_delay", "flocking", "hover_slot", "leader_follower",
-            "pch_formation",
-            "region_search")
+            "path_maneuvering", "pch_formation", "region_search")
 
 
 def _load_builtin():
