@@ -48,13 +48,17 @@ def connectivity(t, positions, comm_range):
     split); ``link_breaks`` (times a pair left each other's range after being in it)."""
     K, n = positions.shape[:2]
     iu = np.triu_indices(n, 1)
-    links = np.empty((K, len(iu[0])), bool)                     # (K, pairs) in range
+    links = np.array([pdist(p) < comm_range for p in positions]).reshape(K, len(iu[0]))
+    # the graph changes only now and then: find its components only where it changed
+    changed = np.ones(K, bool)
+    changed[1:] = np.any(links[1:] != links[:-1], axis=1)
     connected = np.empty(K, bool)
-    for k in range(K):
-        links[k] = pdist(positions[k]) < comm_range
+    for k in np.flatnonzero(changed):
         graph = np.zeros((n, n), bool)
         graph[iu] = links[k]
         connected[k] = connected_components(graph, directed=False)[0] == 1
+    last = np.maximum.accumulate(np.where(changed, np.arange(K), 0))
+    connected = connected[last]
     link_breaks = int(np.sum(links[:-1] & ~links[1:]))
     out = {"connected": connected, "link_breaks": link_breaks}
     if not connected.any():

@@ -13,8 +13,8 @@ every series array under its own key (``t``, ``position``, ``controller/<name>``
 A ``ManeuverResult`` can be saved too (its ``metrics`` and ``settings`` become the
 summary); ``plot_run`` draws scenario runs only.
 
-``plot_run(series, summary, out_dir)`` writes seven PNG figures into ``out_dir`` and returns
-their paths, always the same seven files whatever the run:
+``plot_run(series, summary, out_dir)`` writes nine PNG figures into ``out_dir`` and returns
+their paths, always the same nine files whatever the run:
 
 - ``trajectories.png``: plan view (x east, y north, equal aspect) of every track, the
   leader reference dashed, start (circle) and end (square) markers, the formation at a
@@ -35,6 +35,12 @@ their paths, always the same seven files whatever the run:
   keys ``along_track_error``, ``cross_track_error``, ``path_parameter``; the region
   search laws do), each vehicle's along- and cross-track errors (m) and path parameter
   (m) against time, as cooperative path-following papers show; a note otherwise.
+- ``separations.png``: the distance between every pair of vehicles (the closest and the
+  median pair for more than ten vehicles) against time, with the acoustic range and one
+  and two hull lengths, and the times the in-range graph was split shaded, as flocking
+  papers show.
+- ``velocities.png``: each vehicle's surge u and sway v (body FLU, over ground, m/s)
+  and yaw rate r (deg/s, counter-clockwise from above) against time.
 
 One colour per vehicle in every figure (black: the reference and the fleet error).
 Drawn with matplotlib's object-oriented API on Agg canvases: headless, and pyplot is never
@@ -57,7 +63,8 @@ from mjauv.errors import MjauvError
 FORMAT_VERSION = 1
 _META = ("mjauv_series", "summary_json", "names")
 FIGURES = ("trajectories.png", "positions.png", "attitudes.png", "errors.png",
-           "actuators.png", "channel.png", "path_following.png")
+           "actuators.png", "channel.png", "path_following.png", "separations.png",
+           "velocities.png")
 _COMMANDS = ("propeller", "fin_upper", "fin_lower", "fin_port", "fin_starboard",
              "tunnel_lateral_fore", "tunnel_vertical_fore", "tunnel_lateral_aft",
              "tunnel_vertical_aft")   # mjauv.simulation.COMMANDS (not imported: no MuJoCo)
@@ -188,7 +195,7 @@ class _Run:
 
 
 def plot_run(series, summary, out_dir, *, settling_band=None) -> list[str]:
-    """Write the seven PNG figures (``FIGURES``) of a run into ``out_dir`` (created if
+    """Write the nine PNG figures (``FIGURES``) of a run into ``out_dir`` (created if
     needed); returns their paths.  ``settling_band`` (m) overrides the band read from the
     summary (``metrics.settling_band``), which a summary may not carry."""
     Figure, Canvas = _matplotlib()
@@ -202,7 +209,8 @@ def plot_run(series, summary, out_dir, *, settling_band=None) -> list[str]:
                "attitudes.png": _attitudes,
                "errors.png": lambda fig, r: _errors(fig, r, settling_band),
                "actuators.png": _actuators, "channel.png": _channel,
-               "path_following.png": _path_following}
+               "path_following.png": _path_following, "separations.png": _separations,
+               "velocities.png": _velocities}
     paths = []
     with np.errstate(invalid="ignore", divide="ignore"):
         for name in FIGURES:
@@ -610,3 +618,73 @@ def _path_following(fig, run):
     _legend(axes[0], loc="upper right", ncols=min(run.n, 4))
     _time_axis(axes[-1], run)
     fig.suptitle(run.title("path following"))
+
+
+# --------------------------------------------------------------------------- 8 separations
+_HULL_LENGTH = 1.33     # m, remus100 (the vehicle README)
+
+
+def _separations(fig, run):
+    fig.suptitle(run.title("separations"))
+    fig.set_size_inches(9.0, 4.5)
+    ax = fig.subplots()
+    if run.n < 2:
+        _note(ax, "one vehicle: no separations")
+        return
+    a, b = np.triu_indices(run.n, 1)
+    d = np.linalg.norm(run.pos[:, a] - run.pos[:, b], axis=-1)          # (K, pairs)
+    if run.n <= 10:
+        for k in range(len(a)):
+            ax.plot(run.t, d[:, k], lw=1.0, color=run.colour(k),
+                    label=f"{run.names[a[k]]} - {run.names[b[k]]}")
+    else:
+        ax.plot(run.t, np.nanmin(d, axis=1), color="tab:red", lw=1.2, label="closest pair")
+        ax.plot(run.t, np.nanmedian(d, axis=1), color="tab:blue", lw=1.0, label="median pair")
+    comm = (run.summary.get("channel") or {}).get("range")
+    if _finite(comm):
+        ax.axhline(comm, color="k", ls="--", lw=1.0, label=f"acoustic range {comm:g} m")
+    for k, style in ((1, ":"), (2, "-.")):
+        ax.axhline(k * _HULL_LENGTH, color="0.5", ls=style, lw=0.9,
+                   label=f"{k} hull length{'s' if k > 1 else ''}")
+    connected = run.s.get("connected")
+    if connected is not None and np.shape(connected) == (run.K,):
+        split = ~np.asarray(connected, bool)
+        if split.any():
+            ax.fill_between(run.t, 0, 1, where=split, transform=ax.get_xaxis_transform(),
+                            color="tab:red", alpha=0.12, lw=0, label="graph split")
+    ax.set_ylim(bottom=0.0)
+    ax.set_ylabel("distance between hull centres (m)")
+    ax.grid(alpha=0.3)
+    _legend(ax, loc="upper right", ncols=2 if run.n <= 4 else 3)
+    _time_axis(ax, run)
+
+
+# --------------------------------------------------------------------------- 9 velocities
+def _velocities(fig, run):
+    fig.suptitle(run.title("body velocities"))
+    fig.set_size_inches(8.0, 7.0)
+    axes = fig.subplots(3, 1, sharex=True)
+    q, vel = run.s.get("quaternion"), run.s.get("velocity")
+    if (q is None or vel is None or np.shape(q) != (run.K, run.n, 4)
+            or np.shape(vel) != (run.K, run.n, 3)):
+        for ax in axes:
+            _note(ax, "no quaternion or velocity series")
+        return
+    q, vel = np.asarray(q, float), np.asarray(vel, float)
+    w, x, y, z = (q[..., k] for k in range(4))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))      # ENU, from east
+    c, s = np.cos(yaw), np.sin(yaw)
+    u = c * vel[..., 0] + s * vel[..., 1]                              # heading axis
+    v = -s * vel[..., 0] + c * vel[..., 1]                             # to the left
+    for i in range(run.n):
+        col = run.colour(i)
+        axes[0].plot(run.t, u[:, i], color=col, lw=1.0, label=run.names[i])
+        axes[1].plot(run.t, v[:, i], color=col, lw=1.0)
+        r = np.gradient(_unwrap_deg(yaw[:, i]), run.t) if run.K > 2 else np.zeros(run.K)
+        axes[2].plot(run.t, r, color=col, lw=1.0)
+    for ax, label in zip(axes, ("surge u (m/s)", "sway v (m/s, + left)",
+                                "yaw rate r (deg/s, + ccw)"), strict=True):
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    _legend(axes[0], loc="best", ncols=min(run.n, 5))
+    _time_axis(axes[-1], run)

@@ -509,7 +509,7 @@ class Simulation:
             "metrics": summary_metrics,
             "expectations": expectations,
             "passed": passed,
-            "channel": self.channel.stats(),
+            "channel": {"range": float(sc.communication.range), **self.channel.stats()},
             "vehicles": per_vehicle,
             "events": [{"t": round(t, 6), "event": e} for t, e in self.events],
         }

@@ -1,4 +1,4 @@
-"""Series files and figures (mjauv.plots): the .npz round trip, its errors, and the seven PNG
+"""Series files and figures (mjauv.plots): the .npz round trip, its errors, and the nine PNG
 figures of a run, including runs with one vehicle, no followers and NaN rows."""
 import json
 import os
