@@ -30,6 +30,7 @@ from mjauv.expressions import parse_time_expression
 
 __all__ = [
     "SimulationConfig", "SensorNoise", "VehicleConfig", "LeaderConfig", "EnvironmentConfig",
+    "DisturbanceConfig",
     "CommunicationConfig", "ControllerConfig", "Expectations", "CoverageConfig", "Scenario",
     "load_scenario", "scenario_from_dict",
     "INTEGRATORS", "ROLES", "LEADER_TYPES", "DELAY_DISTRIBUTIONS", "LOSS_MODELS",
@@ -103,9 +104,21 @@ class LeaderConfig:
 
 
 @dataclass(frozen=True)
+class DisturbanceConfig:
+    """An external force (and torque) on hulls; see mjauv.disturbances."""
+    vehicles: tuple | None = None       # vehicle names; None = all
+    start: float = 0.0                  # s; t in the expressions counts from here
+    frame: str = "world"                # world (ENU) | body (FLU)
+    force: tuple | None = None          # 3 x (float | TimeExpression of t), N
+    torque: tuple | None = None         # 3 x (float | TimeExpression of t), N m
+    exosystem: dict | None = None       # {"T": n x n, "Xi": 3 or 6 x n, "xi0": n}
+
+
+@dataclass(frozen=True)
 class EnvironmentConfig:
     seabed_depth: float | None = None   # m, seabed plane at z = -seabed_depth
     current: dict | None = None         # for mjauv.currents.make_current (validates it)
+    disturbances: tuple = ()            # of DisturbanceConfig
 
 
 @dataclass(frozen=True)
@@ -411,6 +424,12 @@ def _build(data, shown: str, stored: str, stem: str) -> Scenario:
     environment = _environment(ctx, ctx.section(data, "environment"))
     _check_current(ctx, environment.current, simulation.seed, stored)
     vehicles = _vehicles_section(ctx, data, environment)
+    names = [v.name for v in vehicles]
+    for i, dist in enumerate(environment.disturbances):
+        for n in dist.vehicles or ():
+            if n not in names:
+                raise ctx.error(f"environment.disturbances[{i}].vehicles", "unknown vehicle "
+                                f"{n!r}; " + _suggest(n, names))
     leader = _leader(ctx, data, vehicles, environment, simulation)
     communication = _communication(ctx, ctx.section(data, "communication"), vehicles,
                                    leader, simulation)
@@ -461,8 +480,16 @@ def _simulation(ctx: _Ctx, t: dict) -> SimulationConfig:
 
 def _environment(ctx: _Ctx, t: dict) -> EnvironmentConfig:
     p = "environment"
-    ctx.keys(t, p, ("seabed_depth", "current"))
+    ctx.keys(t, p, ("seabed_depth", "current", "disturbances"))
     seabed = ctx.get(t, p, "seabed_depth", ctx.number, None, gt=0, unit="m")
+    disturbances = ()
+    if "disturbances" in t:
+        raw = t["disturbances"]
+        if not _is_sequence(raw) or not all(isinstance(x, dict) for x in raw):
+            raise ctx.error(f"{p}.disturbances", "must be an array of tables "
+                            "([[environment.disturbances]])", raw)
+        disturbances = tuple(_disturbance(ctx, x, f"{p}.disturbances[{i}]")
+                             for i, x in enumerate(raw))
     current = None
     if "current" in t:
         current = ctx.table(t["current"], f"{p}.current",
@@ -470,7 +497,71 @@ def _environment(ctx: _Ctx, t: dict) -> EnvironmentConfig:
         ctx.get(current, f"{p}.current", "type", ctx.string,
                 missing="required key is missing (the kind of current)")
         current = copy.deepcopy(current)
-    return EnvironmentConfig(seabed_depth=seabed, current=current)
+    return EnvironmentConfig(seabed_depth=seabed, current=current, disturbances=disturbances)
+
+
+DISTURBANCE_FRAMES = ("world", "body")
+
+
+def _disturbance(ctx: _Ctx, t: dict, p: str) -> DisturbanceConfig:
+    ctx.keys(t, p, ("vehicles", "start", "frame", "force", "torque", "exosystem"))
+    vehicles = None
+    if "vehicles" in t:
+        v = t["vehicles"]
+        if v != "all":
+            if not _is_sequence(v) or not v or not all(isinstance(x, str) for x in v):
+                raise ctx.error(f"{p}.vehicles", 'must be "all" or an array of vehicle names',
+                                v)
+            vehicles = tuple(v)
+    start = ctx.get(t, p, "start", ctx.number, 0.0, ge=0, unit="s")
+    frame = ctx.get(t, p, "frame", ctx.choice, "world", options=DISTURBANCE_FRAMES,
+                    what="frame")
+
+    def expressions(key):
+        value = t[key]
+        if not _is_sequence(value) or len(value) != 3:
+            raise ctx.error(f"{p}.{key}", "must be an array of 3 numbers or expressions of t "
+                            "(s since start)", value)
+        out = []
+        for i, x in enumerate(value):
+            if isinstance(x, str):
+                try:
+                    out.append(parse_time_expression(x))
+                except MjauvError as exc:
+                    raise ctx.error(f"{p}.{key}[{i}]", str(exc)) from None
+            else:
+                out.append(ctx.number(x, f"{p}.{key}[{i}]"))
+        return tuple(out)
+
+    force = expressions("force") if "force" in t else None
+    torque = expressions("torque") if "torque" in t else None
+    exo = None
+    if "exosystem" in t:
+        if force is not None or torque is not None:
+            raise ctx.error(p, "give force/torque expressions or an exosystem, not both")
+        e = ctx.table(t["exosystem"], f"{p}.exosystem", "must be a table with T, Xi, xi0")
+        q = f"{p}.exosystem"
+        ctx.keys(e, q, ("T", "Xi", "xi0"))
+        raw_t = ctx.get(e, q, "T", lambda v, k: v)
+        n = len(raw_t) if _is_sequence(raw_t) else 0
+        if n < 1:
+            raise ctx.error(f"{q}.T", "must be a square n x n array of numbers, n >= 1", raw_t)
+        T = ctx.matrix(raw_t, f"{q}.T", n, n, "a square n x n array of numbers")
+        raw_xi = ctx.get(e, q, "Xi", lambda v, k: v)
+        rows = len(raw_xi) if _is_sequence(raw_xi) else 0
+        if rows not in (3, 6):
+            raise ctx.error(f"{q}.Xi", f"must be 3 (force) or 6 (force, torque) rows of n = "
+                            f"{n} numbers", raw_xi)
+        Xi = ctx.matrix(raw_xi, f"{q}.Xi", rows, n, f"3 or 6 rows of n = {n} numbers")
+        xi0 = ctx.get(e, q, "xi0", ctx.vector, n=n, what=f"(n = {n}, the size of T)")
+        if np.linalg.eigvals(np.array(T)).real.max() > 1e-9:
+            raise ctx.error(f"{q}.T", "must not have eigenvalues with a positive real part "
+                            "(the disturbance would grow without bound)", raw_t)
+        exo = {"T": T, "Xi": Xi, "xi0": xi0}
+    if force is None and exo is None:
+        raise ctx.error(p, "needs force = [fx, fy, fz] (N) or an [exosystem]")
+    return DisturbanceConfig(vehicles=vehicles, start=start, frame=frame, force=force,
+                             torque=torque, exosystem=exo)
 
 
 def _check_current(ctx: _Ctx, current: dict | None, seed: int, stored: str) -> None:

@@ -20,6 +20,7 @@ from mjauv import controllers, hydro, metrics, paths, vehicles, world
 from mjauv.allocation import ThrustAllocator
 from mjauv.channel import AcousticChannel
 from mjauv.currents import make_current
+from mjauv.disturbances import Disturbance
 from mjauv.errors import MjauvError
 from mjauv.scenario import virtual_leader_name
 
@@ -87,6 +88,8 @@ class Simulation:
         self.current = make_current(scenario.environment.current, seed=self.seed + 2,
                                     base_dir=_folder(scenario.path))
         self.next_broadcast = {kind: 0.0 for kind in com.message_types}
+        self.disturbances = [Disturbance(c, self.w.names)
+                             for c in scenario.environment.disturbances]
         cls = controllers.get(scenario.controller.name)
         self.controllers = []
         for i, v in enumerate(vs):
@@ -123,6 +126,8 @@ class Simulation:
                      "actual": np.zeros((K, n, len(COMMANDS))), "current": np.zeros((K, n, 3)),
                      "links": np.zeros((K, nodes, nodes), bool), "reference": np.zeros((K, 3)),
                      "leader_position": np.zeros((K, 3)), "path_yaw": np.zeros(K)}
+        if self.disturbances:                        # world force and torque on each hull
+            self._log["disturbance"] = np.zeros((K, n, 6))
         self._signals: dict[str, np.ndarray] = {}   # controller log entries, (K, n)
         self._field: list = []                       # (t, points, vectors) of the current
         self._field_every = max(1, int(round(10.0 / self.dt)))   # every 10 s
@@ -265,6 +270,8 @@ class Simulation:
         for i, (ctl, o) in enumerate(zip(self.controllers, obs, strict=True)):
             self._apply(i, ctl(o, inboxes[i]), o)
         self._record_commands()
+        if self.disturbances:
+            self._apply_disturbances(t)
         hydro.set_currents(m, d, self._cur, self._current_rate(t, pos))
         mujoco.mj_getState(m, d, self._saved_state, self._state_spec)
         self._physics(self.steps_per_control)
@@ -276,6 +283,28 @@ class Simulation:
         self._contacts_check()
         self._record()
         return True
+
+    def _apply_disturbances(self, t):
+        """External forces of this period into xfrc_applied (world force at the CoM and
+        world torque), held for the period's physics steps; recorded per row."""
+        xfrc = np.zeros((self.n, 6))
+        R = None
+        for dist in self.disturbances:
+            w = dist.wrench(t)
+            if w is None:
+                continue
+            force, torque = w
+            for i in dist.vehicles:
+                if dist.body:
+                    if R is None:
+                        R = self.data.xmat[self.w.body].reshape(-1, 3, 3)   # body -> world
+                    xfrc[i, :3] += R[i] @ force
+                    xfrc[i, 3:] += R[i] @ torque
+                else:
+                    xfrc[i, :3] += force
+                    xfrc[i, 3:] += torque
+        self.data.xfrc_applied[self.w.body] = xfrc
+        self._log["disturbance"][self._k - 1] = xfrc
 
     def _physics(self, nstep):
         """``nstep`` physics steps in MuJoCo's C loop; its warnings become events."""

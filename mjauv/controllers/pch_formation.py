@@ -19,9 +19,16 @@ sigma per directed link (scenario: ``[[communication.messages]] fault = {gain = 
 fields = ["fault_probe"]}``): a neighbour's message carries ``fault_probe = 1`` and
 arrives scaled by sigma, which the law applies to z~ of that edge.
 
+Internal model (section 3.3, gain ``internal_model = true``): a periodic disturbance
+d = Xi xi from a known exosystem xi' = T xi (``im_T``, ``im_Xi``; the state xi unknown) is
+estimated per vehicle by xi^' = T xi^ + gamma Xi^T e (e the world velocity error, the
+port's passive output) and the law adds -d^ = -Xi xi^.
+
 Neighbour states are dead-reckoned from their send time to now with their velocity.
 Depth and pitch are held by a separate PD law (the paper's model is planar); roll is
-passive.  The gain k_w is the paper's LMI solution for its case (11.9577).
+passive.  The gain k_w defaults to the paper's 11.9577; ``mjauv synthesize pch-formation``
+certifies it and synthesises others (mjauv.synthesis: the paper's own LMI is infeasible
+as printed, the corrected one certifies 11.9577).
 """
 from __future__ import annotations
 
@@ -52,6 +59,11 @@ class PCHFormation(Controller):
         "kp_depth": 16.0, "kd_depth": 60.0, "ki_depth": 2.0,
         "kp_pitch": 8.0, "kd_pitch": 16.0,
         "max_age": 5.0,                 # s: older neighbour states leave the sums
+        # internal model (paper section 3.3, eq. 35-37): off unless the scenario turns it on
+        "internal_model": False,
+        "im_T": [],                     # exosystem xi' = T xi (1/s), n x n, known to the law
+        "im_Xi": [],                    # d = Xi xi: world force (N), 3 x n
+        "im_gain": 1.0,                 # gamma, xi^' = T xi^ + gamma Xi^T e_world
     }
 
     def __init__(self, vehicle, gains, scenario):
@@ -75,6 +87,21 @@ class PCHFormation(Controller):
         self.nu_r = np.asarray(self.gains["nu_r"], float)
         self.neighbours = {}             # index -> (send time, payload, fault gain)
         self.depth_integral = 0.0
+        self.im = bool(self.gains["internal_model"])
+        if self.im:
+            try:
+                T = np.array(self.gains["im_T"], float)
+                Xi = np.array(self.gains["im_Xi"], float)
+                ok = T.ndim == 2 and T.shape[0] == T.shape[1] >= 1 and Xi.shape == (3, len(T))
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                raise MjauvError("controller.gains: internal_model needs im_T (n x n) and im_Xi "
+                                 f"(3 x n), got {self.gains['im_T']!r}, {self.gains['im_Xi']!r}")
+            from scipy.linalg import expm
+            self.im_step = expm(T * self.dt)   # exact exosystem step over one period
+            self.im_Xi = Xi
+            self.xi_hat = np.zeros(len(T))
 
     def broadcast(self, kind, obs):
         R = frames.quat_to_mat(obs.quaternion)
@@ -116,6 +143,16 @@ class PCHFormation(Controller):
         tau_ff = self._feed_forward(obs)
         force = np.zeros(3)
         force[:2] = f_body_xy + f_damp[:2] + tau_ff[:2]
+        log = {"spring_norm": float(np.linalg.norm(spring))}
+        if self.im:
+            # internal model: d^ = Xi xi^, xi^' = T xi^ + gamma Xi^T e (e: world velocity
+            # error, the passive output dH/dp_e), and the law adds -d^
+            e_world = R @ (v_body - np.array([self.nu_r[0], self.nu_r[1], 0.0]))
+            d_hat = self.im_Xi @ self.xi_hat
+            force -= R.T @ d_hat
+            self.xi_hat = (self.im_step @ self.xi_hat
+                           + self.dt * g["im_gain"] * (self.im_Xi.T @ e_world))
+            log.update(d_hat_x=float(d_hat[0]), d_hat_y=float(d_hat[1]))
         yaw_torque = f_world[2] + f_damp[2] + tau_ff[2]
         # depth and pitch held (the paper's vehicle is planar)
         e_z = -g["depth"] - obs.position[2]
@@ -126,7 +163,7 @@ class PCHFormation(Controller):
         pitch = float(obs.rpy_ned[1])                # Fossen: + nose up = FLU -y rotation
         m_y = g["kp_pitch"] * pitch - g["kd_pitch"] * obs.angular_velocity[1]
         wrench = np.array([force[0], force[1], force[2], 0.0, m_y, yaw_torque])
-        return Command(wrench=wrench, log={"spring_norm": float(np.linalg.norm(spring))})
+        return Command(wrench=wrench, log=log)
 
     def _feed_forward(self, obs):
         """Force and yaw moment (FLU) that hold the desired velocity against the drag."""

@@ -1,0 +1,86 @@
+"""External disturbance forces ([[environment.disturbances]]) and yang2019_disturbance."""
+from __future__ import annotations
+
+import dataclasses
+import os
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from mjauv.errors import MjauvError
+from mjauv.scenario import load_scenario, scenario_from_dict
+from mjauv.simulation import run
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+DIST = os.path.join(HERE, "..", "scenarios", "yang2019_disturbance.toml")
+HULL_LENGTH = 1.33            # m, REMUS 100
+
+
+def _one(dist, extra=None):
+    return {"simulation": {"duration": 2.0, "timestep": 0.01},
+            "vehicles": [{"name": "a", "model": "remus100_hover", "position": [0, 0, -5]}],
+            "environment": {"disturbances": [dist]}, **(extra or {})}
+
+
+@pytest.mark.parametrize("dist, match", [
+    ({"force": [1, 2]}, "force: must be an array of 3"),
+    ({"force": [1, 2, "sin(t"]}, r"force\[2\]"),
+    ({"vehicles": ["b"], "force": [1, 0, 0]}, "unknown vehicle 'b'"),
+    ({"frame": "ned", "force": [1, 0, 0]}, "unknown frame"),
+    ({}, "needs force"),
+    ({"exosystem": {"T": [[1.0]], "Xi": [[1], [0], [0]], "xi0": [1]}}, "positive real part"),
+    ({"force": [1, 0, 0], "wind": 3}, "unknown key"),
+])
+def test_disturbance_errors_are_one_line(dist, match):
+    with pytest.raises(MjauvError, match=match) as e:
+        scenario_from_dict(_one(dist))
+    assert "\n" not in str(e.value)
+
+
+def test_world_force_is_applied_and_recorded():
+    """A constant 20 N world-x push from t = 0.5 s: recorded as given, and the hull (held
+    by hover_slot) ends further along +x than without the push."""
+    extra = {"controller": {"name": "hover_slot"}}
+    sc = scenario_from_dict(_one({"start": 0.5, "force": ["20", 0, 0]}, extra))
+    calm = run(dataclasses.replace(sc, environment=dataclasses.replace(
+        sc.environment, disturbances=())))
+    res = run(sc)
+    s = res.series
+    t, f = s["t"], s["disturbance"][:, 0]
+    assert np.all(f[t < 0.5 - 1e-9, 0] == 0) and np.allclose(f[(t >= 0.5) & (t < 2.0), 0], 20.0)
+    assert s["position"][-1, 0, 0] > calm.series["position"][-1, 0, 0] + 0.005
+
+
+def test_exosystem_series_is_the_exosystem():
+    sc = load_scenario(DIST)
+    sc = dataclasses.replace(sc, controller=dataclasses.replace(
+        sc.controller, gains={**sc.controller.gains, "internal_model": False}))
+    res = run(sc, duration=60.0)
+    d0 = sc.environment.disturbances[0]
+    i = int(np.argmin(np.abs(res.series["t"] - 55.0)))
+    t = res.series["t"][i]
+    ex = d0.exosystem
+    want = np.array(ex["Xi"]) @ expm(np.array(ex["T"]) * (t - d0.start)) @ np.array(ex["xi0"])
+    assert np.allclose(res.series["disturbance"][i, 0, :3], want)
+
+
+def test_disturbance_case_with_and_without_internal_model():
+    """The measured truth of the disturbance case: the disturbance deforms the square
+    (larger error after it than the same run without it); with and without the internal
+    model the square stays within half a hull length at the end.  (The internal model does
+    not help here; docs/paper_vs_testbed.md gives the numbers.)"""
+    sc = load_scenario(DIST)
+    g = sc.controller.gains
+    runs = {}
+    for label, im, dist in (("im", True, True), ("no_im", False, True), ("calm", False, False)):
+        s = dataclasses.replace(sc, controller=dataclasses.replace(
+            sc.controller, gains={**g, "internal_model": im}))
+        if not dist:
+            s = dataclasses.replace(s, environment=dataclasses.replace(
+                s.environment, disturbances=()))
+        r = run(s)
+        fe, t = r.series["formation_error"], r.series["t"]
+        runs[label] = (float(fe[t >= 150].max()), r.summary["metrics"]["formation_error_final"])
+    assert runs["no_im"][0] > 1.5 * runs["calm"][0]          # the push is felt
+    assert runs["im"][1] < HULL_LENGTH / 2 and runs["no_im"][1] < HULL_LENGTH / 2
