@@ -84,3 +84,22 @@ def test_disturbance_case_with_and_without_internal_model():
         runs[label] = (float(fe[t >= 150].max()), r.summary["metrics"]["formation_error_final"])
     assert runs["no_im"][0] > 1.5 * runs["calm"][0]          # the push is felt
     assert runs["im"][1] < HULL_LENGTH / 2 and runs["no_im"][1] < HULL_LENGTH / 2
+
+
+def test_a_faster_internal_model_learns_the_transient_not_the_disturbance():
+    """Why the internal model does not help on the hull (measured truth): it reads every
+    absolute velocity error as disturbance, so a faster one (gamma = 5) builds an estimate
+    of tens of newtons from the formation transient before the 2 N disturbance starts at
+    t = 50 s, and ends further from the square than the slow one (gamma = 0.05)."""
+    sc = load_scenario(DIST)
+    finals, before = {}, {}
+    for gamma in (0.05, 5.0):
+        s = dataclasses.replace(sc, controller=dataclasses.replace(
+            sc.controller, gains={**sc.controller.gains, "im_gain": gamma}))
+        r = run(s)
+        t = r.series["t"]
+        d_hat = np.hypot(r.series["controller/d_hat_x"], r.series["controller/d_hat_y"])
+        before[gamma] = float(np.nanmax(d_hat[t < 50.0]))
+        finals[gamma] = r.summary["metrics"]["formation_error_final"]
+    assert before[5.0] > 10.0 * before[0.05] and before[5.0] > 10.0      # N
+    assert finals[5.0] > finals[0.05]

@@ -2,7 +2,8 @@
 
 Files of at most ``FULL_RUN_LIMIT`` simulated seconds run in full (settling times and
 final errors need the whole run); longer ones run ``SHORT_RUN`` seconds and must only
-stay finite and collision-free.  New files in scenarios/ are picked up automatically.
+stay finite and collision-free.  Contacts are failures except in a file whose
+expectations record them (``collisions_min``, the ``*_paper`` files).  New files in scenarios/ are picked up automatically.
 """
 import dataclasses
 from pathlib import Path
@@ -39,7 +40,8 @@ def test_scenario_meets_its_expectations(path, tmp_path, monkeypatch):
     assert not any(warnings.values()), f"physics unstable: {warnings}"
     assert not result.diverged, result.summary.get("diverged")
     collisions = [e for e in result.summary["events"] if e["event"].startswith("collision")]
-    assert not collisions, collisions
+    if scenario.expect.collisions_min is None:    # only a file that records contacts has them
+        assert not collisions, collisions
     period = 1.0 / scenario.simulation.control_rate
     assert abs(result.summary["duration"] - scenario.simulation.duration) <= period
     if full:
