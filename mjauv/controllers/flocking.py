@@ -49,7 +49,7 @@ from mjauv.allocation import ThrustAllocator
 from mjauv.autopilot import FIN_LIMIT, DepthAutopilot, clamp
 from mjauv.controllers import Command, Controller, Observation, register
 from mjauv.errors import MjauvError
-from mjauv.reference import ReferenceModel
+from mjauv.reference import ReferenceModel, _cross
 from mjauv.vehicles import SENSOR_SITES
 
 _UVR = [0, 1, 5]      # surge, sway, yaw in the 6-DOF (FRD) vectors
@@ -172,7 +172,7 @@ class FlockingSMC(Controller):
         w = obs.angular_velocity
         r = -float(w[2])                                        # FRD yaw rate
         # DVL velocities moved from the sensor to the CB: v_cb = v_dvl - w x r_dvl (FLU)
-        lever = np.cross(w, self._dvl_lever)
+        lever = _cross(w, self._dvl_lever)
         v_ground = (obs.velocity_ground if obs.velocity_ground is not None
                     else obs.velocity_water) - lever
         v_water = obs.velocity_water - lever
@@ -206,9 +206,13 @@ class FlockingSMC(Controller):
         e, e_dot = y_out - self.y_ref, v_out - self.v_ref
         sigma = e_dot + g["lambda"] * e
         y_ddot = self.a_ref - g["lambda"] * e_dot - g["eta"] * np.tanh(sigma / g["phi"])
-        try:
-            x_prop, rudder = np.linalg.solve(decoupling, y_ddot - drift)
-        except np.linalg.LinAlgError:
+        (a, b), (c2, d) = decoupling                            # 2 x 2, solved by hand
+        det = a * d - b * c2
+        rhs = y_ddot - drift
+        if abs(det) > 1e-12:
+            x_prop = (d * rhs[0] - b * rhs[1]) / det
+            rudder = (a * rhs[1] - c2 * rhs[0]) / det
+        else:
             x_prop, rudder = 0.0, 0.0
         rudder = clamp(float(rudder), -FIN_LIMIT, FIN_LIMIT)
         rpm = clamp(self.propeller.rpm_for_thrust(float(x_prop), ur),
