@@ -204,6 +204,7 @@ def _print_summary(result):
     m = s["metrics"]
     keys = [k for k in ("formation_error_final", "formation_error_max", "settling_time",
                         "formation_error_max_after_settling", "tracking_error_final",
+                        "observer_error_final", "observer_settling_time",
                         "min_separation", "collisions") if k in m]
     for k in keys:
         v = m[k]

@@ -44,6 +44,31 @@ def integral(t, x):
     return np.trapezoid(x, t, axis=0) if len(t) > 1 else np.zeros(np.shape(x)[1:])
 
 
+def observer(t, estimate, truth, band=None, final_window=5.0):
+    """Errors of the vehicles' estimates of the leader's position against the truth.
+
+    estimate (K, n, 3), NaN for a vehicle (or a row) without one; truth (K, 3), the true
+    leader position.  ``settling`` per estimating vehicle: first time after which its error
+    stays within ``band`` (default: the fleet's final error); the fleet's is the latest.
+    """
+    err = np.linalg.norm(estimate - truth[:, None], axis=-1)               # (K, n)
+    has = np.isfinite(err).any(axis=0)
+    rows = np.isfinite(err[:, has]).all(axis=1) & has.any()
+    if not rows.any():
+        return {}
+    t, e = t[rows], err[rows][:, has]
+    final = t >= t[-1] - final_window
+    per_final = e[final].max(axis=0)
+    band = float(per_final.max()) if band is None else band
+    per_settling = np.array([settling_time(t, e[:, j], band) for j in range(e.shape[1])])
+    out = {"observer_error": err, "estimating": np.nonzero(has)[0],
+           "observer_error_final": float(per_final.max()), "observer_band": band,
+           "observer_errors_final": per_final, "observer_settling_times": per_settling}
+    out["observer_settling_time"] = (float(per_settling.max()) if np.isfinite(per_settling).all()
+                                     else float("nan"))
+    return out
+
+
 def compute(t, positions, leader_position, path_yaw, offsets, followers, commands,
             limits, settling_band=None, final_window=5.0):
     """All metrics of a run.

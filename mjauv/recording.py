@@ -131,6 +131,10 @@ def write_run(result, scenario, path: str) -> None:
             followers = [v.name for v in scenario.vehicles if v.role == "follower"]
             for j, name in enumerate(followers):
                 send_scalars(rec, f"errors/followers/{name}", t, s["follower_errors"][:, j])
+        if "observer_error" in s:
+            for i, name in enumerate(names):
+                if np.any(np.isfinite(s["observer_error"][:, i])):
+                    send_scalars(rec, f"errors/observer/{name}", t, s["observer_error"][:, i])
         for key in s:
             if key.startswith("controller/"):
                 for i, name in enumerate(names):

@@ -142,6 +142,10 @@ class Expectations:
     saturation_time_min: float | None = None         # s, some vehicle saturated this long
     collisions_min: int | None = None                # at least this many contact pairs
     coverage_min: float | None = None                # fraction of the [coverage] region
+    # the controllers' estimates of the leader position (logged leader_estimate_x/y/z):
+    observer_error_final: float | None = None        # m
+    observer_settling_time: float | None = None      # s
+    observer_band: float | None = None               # m (default: observer_error_final)
 
 
 @dataclass(frozen=True)
@@ -921,7 +925,8 @@ def _controller(ctx: _Ctx, t: dict, vehicles: tuple) -> ControllerConfig:
 _EXPECT_KEYS = ("formation_error_final", "settling_time", "settling_band",
                 "peak_error_after_settling", "tracking_error_final", "min_separation",
                 "no_collision", "formation_error_final_min", "saturation_time_min",
-                "collisions_min", "coverage_min")
+                "collisions_min", "coverage_min", "observer_error_final",
+                "observer_settling_time", "observer_band")
 
 
 def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
@@ -972,9 +977,24 @@ def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
                         collisions_min)
     coverage_min = ctx.get(t, p, "coverage_min", ctx.number, None, gt=0, le=1,
                            unit="fraction of the [coverage] region")
+    observer_final = metres("observer_error_final")
+    observer_settling = ctx.get(t, p, "observer_settling_time", ctx.number, None, ge=0,
+                                le=sim.duration, unit="s, at most simulation.duration")
+    observer_band = metres("observer_band")
+    if observer_band is None:
+        observer_band = observer_final
+    if observer_settling is not None and observer_band is None:
+        raise ctx.error(f"{p}.observer_settling_time", "needs expect.observer_band or "
+                        "expect.observer_error_final (the band that counts as converged)",
+                        observer_settling)
+    if (observer_final is not None or observer_settling is not None) and leader is None:
+        raise ctx.error(f"{p}.observer_error_final" if observer_final is not None
+                        else f"{p}.observer_settling_time", "needs a [leader] to estimate",
+                        observer_final if observer_final is not None else observer_settling)
     return Expectations(formation_error_final=final, settling_time=settling,
                         settling_band=band, peak_error_after_settling=peak,
                         tracking_error_final=tracking, min_separation=separation,
                         no_collision=no_collision, formation_error_final_min=final_min,
                         saturation_time_min=saturation_min, collisions_min=collisions_min,
-                        coverage_min=coverage_min)
+                        coverage_min=coverage_min, observer_error_final=observer_final,
+                        observer_settling_time=observer_settling, observer_band=observer_band)

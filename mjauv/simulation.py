@@ -472,6 +472,16 @@ class Simulation:
                 region, [s["position"][:, i, :2] for i in range(self.n)],
                 cv.swath_half_width, cv.resolution)
             met["coverage"] = float(fraction)
+        observer = {}
+        estimate = [f"controller/leader_estimate_{a}" for a in "xyz"]
+        if (sc.leader is not None or self.leader_vehicle >= 0) and all(k in s for k in estimate):
+            band = ex.observer_band if ex.observer_band is not None else ex.observer_error_final
+            observer = metrics.observer(s["t"], np.stack([s[k] for k in estimate], axis=-1),
+                                        s["leader_position"], band=band)
+            if observer:
+                s["observer_error"] = observer.pop("observer_error")
+                met.update({k: observer[k] for k in ("observer_error_final", "observer_band",
+                                                     "observer_settling_time")})
         collisions = [e for e in self.events if e[1].startswith("collision")]
         met["collisions"] = len(collisions)
         met["saturation_time_max"] = float(np.max(met["saturation_time"])) if self.n else 0.0
@@ -491,6 +501,10 @@ class Simulation:
             if "follower_error_final" in met and i in followers:
                 entry["formation_error_final"] = float(
                     met["follower_error_final"][list(followers).index(i)])
+            if observer and i in observer["estimating"]:
+                j = list(observer["estimating"]).index(i)
+                entry["observer_error_final"] = float(observer["observer_errors_final"][j])
+                entry["observer_settling_time"] = _plain(observer["observer_settling_times"][j])
             if i == self.leader_vehicle and "tracking_error_final" in met:
                 entry["tracking_error_final"] = met["tracking_error_final"]
             per_vehicle[name] = entry
@@ -532,6 +546,8 @@ class Simulation:
         at_most("settling_time", "settling_time")
         at_most("peak_error_after_settling", "formation_error_max_after_settling")
         at_most("tracking_error_final", "tracking_error_final")
+        at_most("observer_error_final", "observer_error_final")
+        at_most("observer_settling_time", "observer_settling_time")
         if ex.min_separation is not None:
             v = met["min_separation"]
             check("min_separation", v, ex.min_separation, v is not None and v >= ex.min_separation)

@@ -21,6 +21,8 @@ replaces it by sat(S / boundary_layer) (an option, recorded in the gains).  p_ha
 the finite difference of p_hat' over a control period.  Deviation, needed on real hulls:
 eps = p - p_hat - offset, each follower tracking its slot (its scenario ``offset``, world
 axes) rather than the leader's position itself, where four hulls would collide.
+The observer's estimate is logged as ``leader_estimate_x/y/z`` (world ENU, m), from which
+the simulation measures the observer's true error (docs/outputs.md).
 """
 from __future__ import annotations
 
@@ -134,5 +136,5 @@ class ChenSMC(Controller):
                           if self.leader is not None else math.nan)
         return Command(wrench=wrench, log={
             "observer_error_to_last_leader_fix": estimate_error,
-            "p_hat_x": float(self.p_hat[0]), "p_hat_y": float(self.p_hat[1]),
-            "p_hat_z": float(self.p_hat[2]), "S_norm": float(np.linalg.norm(S))})
+            "leader_estimate_x": float(self.p_hat[0]), "leader_estimate_y": float(self.p_hat[1]),
+            "leader_estimate_z": float(self.p_hat[2]), "S_norm": float(np.linalg.norm(S))})
