@@ -1,10 +1,24 @@
-"""Chen et al. (PAPERS.md 3): the distributed observer converges on the real hull."""
+"""Chen et al. (PAPERS.md 3): the distributed observer converges on the real hull; the
+adaptive law (eq. 31-32) against eq. 18."""
+import dataclasses
+
 import numpy as np
 import pytest
 
 from mjauv.errors import MjauvError
 from mjauv.scenario import load_scenario
-from mjauv.simulation import run
+from mjauv.simulation import Simulation, run
+
+AXES = ("surge", "sway", "heave")
+
+
+def _with_gains(path, duration=None, name=None, **gains):
+    sc = load_scenario(path)
+    ctrl = dataclasses.replace(sc.controller, gains={**sc.controller.gains, **gains},
+                               name=name or sc.controller.name)
+    sim = sc.simulation if duration is None else dataclasses.replace(sc.simulation,
+                                                                     duration=duration)
+    return dataclasses.replace(sc, controller=ctrl, simulation=sim)
 
 
 @pytest.fixture(scope="module")
@@ -33,6 +47,59 @@ def test_every_follower_estimates_the_leader_and_tracks_its_slot(smc):
     assert r.summary["metrics"]["observer_settling_time"] == max(times)
     assert err[t > 60.0].max() < 1.33 / 4
     assert r.passed, r.summary["expectations"]
+
+
+def test_the_adaptive_law_without_adaptation_is_eq_18():
+    """k1..k4 = 0 with the nominal terms: the estimates stay at the nominal model and the
+    commands are eq. 18's."""
+    a = Simulation(_with_gains("scenarios/chen_adaptive.toml", 20.0, nominal_terms=1.0,
+                               k1=0.0, k2=0.0, k3=0.0, k4=0.0)).run()
+    b = Simulation(_with_gains("scenarios/chen_adaptive.toml", 20.0,
+                               name="chen_smc")).run()
+    np.testing.assert_array_equal(a.series["commands"], b.series["commands"])
+    np.testing.assert_array_equal(a.series["position"], b.series["position"])
+    m = a.series["controller/M_hat_sway"][:-1]
+    assert np.all(m == m[0]) and np.all(m[0] > 65.0)    # 30.5 kg hull + 35.5 kg added mass
+
+
+def test_adaptive_law_against_eq_18_on_the_hull(smc):
+    """The measured truth of "the adaptive law tracks faster" (docs/paper_vs_testbed.md)."""
+    adaptive = run("scenarios/chen_adaptive.toml")
+    eq18 = Simulation(_with_gains("scenarios/chen_adaptive.toml", name="chen_smc")).run()
+    assert adaptive.passed, adaptive.summary["expectations"]
+    m = {k: r.summary["metrics"] for k, r in
+         (("smc", smc), ("adaptive", adaptive), ("eq18", eq18))}
+    # against chen_smc.toml (example 1 gains) the adaptive scenario settles in the half
+    # hull length band 200 s earlier and has a smaller integral error ...
+    assert m["adaptive"]["settling_time"] < m["smc"]["settling_time"] - 100.0
+    assert m["adaptive"]["formation_iae"] < 0.8 * m["smc"]["formation_iae"]
+    # ... but the example 2 gains do most of it: eq. 18 with those gains settles only
+    # about a second later, with 7 % more integral error, and ends a little farther
+    assert m["adaptive"]["settling_time"] < m["eq18"]["settling_time"] \
+        < m["adaptive"]["settling_time"] + 5.0
+    assert m["adaptive"]["formation_iae"] < m["eq18"]["formation_iae"] \
+        < 1.15 * m["adaptive"]["formation_iae"]
+    assert m["adaptive"]["formation_error_final"] < m["eq18"]["formation_error_final"]
+    # the time to come within a hull length is set by the hulls' 0.2 m/s sway, not by the
+    # law: within 3 s for all three
+    t = smc.series["t"]
+    first = [t[np.nonzero(r.series["formation_error"] < 1.33)[0][0]]
+             for r in (smc, adaptive, eq18)]
+    assert max(first) - min(first) < 3.0, first
+    # the estimates are logged; the mass estimates only grow (S X < 0 while the beta
+    # term dominates X: dM_hat = -k1 S X > 0, the paper's laws have no projection), away
+    # from the true masses (0.90 to 1.05 of nominal)
+    s = adaptive.series
+    for axis in AXES:
+        est = s[f"controller/M_hat_{axis}"][:-1]
+        assert np.all(est[-1] > est[0]) and est[-1].max() > 1.5 * est[0].max()
+        for key in ("C_hat", "D_hat", "g_hat"):
+            assert np.all(np.isfinite(s[f"controller/{key}_{axis}"][:-1]))
+
+
+def test_negative_adaptation_gain_is_an_error():
+    with pytest.raises(MjauvError, match="adaptation gain k3 must be >= 0"):
+        Simulation(_with_gains("scenarios/chen_adaptive.toml", 1.0, k3=-0.1))
 
 
 def test_observer_expectations_need_a_band_and_a_leader(tmp_path):

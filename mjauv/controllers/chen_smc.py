@@ -1,4 +1,4 @@
-"""Chen et al.: distributed finite-time observer and sliding-mode tracking (PAPERS.md, 3).
+"""Chen et al.: finite-time observer and (adaptive) sliding-mode tracking (PAPERS.md, 3).
 
 Layer 1, each follower's estimate p_hat of the leader position (their eq. 9):
 
@@ -21,8 +21,26 @@ replaces it by sat(S / boundary_layer) (an option, recorded in the gains).  p_ha
 the finite difference of p_hat' over a control period.  Deviation, needed on real hulls:
 eps = p - p_hat - offset, each follower tracking its slot (its scenario ``offset``, world
 axes) rather than the leader's position itself, where four hulls would collide.
-The observer's estimate is logged as ``leader_estimate_x/y/z`` (world ENU, m), from which
-the simulation measures the observer's true error (docs/outputs.md).
+
+``chen_adaptive_smc`` (their eq. 31-32): the same law with the model replaced by estimates,
+tau = M_hat X + C_hat v + D_hat |v|v + g_hat, X the bracket above (body axes), updated per
+body axis j (surge, sway, heave; FRD) as
+
+    M_hat_j' = -k1 (J^T S)_j X_j,             C_hat_j' = -k2 (J^T S)_j v_j / M_j,
+    D_hat_j' = -k3 (J^T S)_j |v_j| v_j / M_j,  g_hat_j' = -k4 (J^T S)_j / M_j,
+
+v the water-relative velocity, integrated at the control rate from the nominal model
+(M_j = M_RB + M_A, C = 0, D_j = -X_uu, -Y_vv, -Z_ww, g = (B - W) down at the held
+attitude).  Choice where the paper leaves it open: M_j in the laws is the nominal mass
+(the true one is what is unknown; a positive constant per axis only scales k2..k4).  As
+published, the force has only these diagonal terms, so the hull's other passive forces
+(the bilinear u v, u w terms, fin lift at zero deflection, the restoring force's
+attitude dependence) are unmodelled; ``nominal_terms = 1`` (an option, off by default)
+adds them at their nominal values, and with it and k1..k4 = 0 the law is eq. 18
+exactly.  No projection: the paper has none.  The estimates each period used are logged
+(``M_hat_surge`` ... ``g_hat_heave``).
+Both laws log the observer's estimate as ``leader_estimate_x/y/z`` (world ENU, m), from
+which the simulation measures the observer's true error (docs/outputs.md).
 """
 from __future__ import annotations
 
@@ -32,6 +50,7 @@ import numpy as np
 
 from mjauv import frames
 from mjauv.controllers import Command, Controller, Observation, register
+from mjauv.errors import MjauvError
 from mjauv.reference import ReferenceModel
 
 
@@ -125,7 +144,8 @@ class ChenSMC(Controller):
                                frames.flu_to_frd(obs.angular_velocity)])
         passive = (self.model.hydro_force(nu_r, np.zeros(4), 0.0, np.zeros(4))
                    + self.model.restoring(R_ned))
-        force_frd = self.M @ a_frd - passive[:3]
+        s_frd = R_ned.T @ frames.enu_to_ned(S)                    # J^T S, body FRD
+        force_frd, log = self._force(a_frd, s_frd, nu_r[:3], passive[:3])
         # attitude held: geometric PD on the fixed orientation (roll passive)
         E = self.R_target.T @ R - R.T @ self.R_target
         e_R = 0.5 * np.array([E[2, 1], E[0, 2], E[1, 0]])
@@ -137,4 +157,56 @@ class ChenSMC(Controller):
         return Command(wrench=wrench, log={
             "observer_error_to_last_leader_fix": estimate_error,
             "leader_estimate_x": float(self.p_hat[0]), "leader_estimate_y": float(self.p_hat[1]),
-            "leader_estimate_z": float(self.p_hat[2]), "S_norm": float(np.linalg.norm(S))})
+            "leader_estimate_z": float(self.p_hat[2]), "S_norm": float(np.linalg.norm(S)),
+            **log})
+
+    def _force(self, X, s_frd, v, passive):
+        """Body force (FRD, N) of eq. 18 from the bracket X (body FRD, m/s^2), J^T S,
+        the water-relative velocity v and the nominal passive force; and signals to log."""
+        return self.M @ X - passive, {}
+
+
+_AXES = ("surge", "sway", "heave")
+
+
+@register
+class ChenAdaptiveSMC(ChenSMC):
+    """eq. 31-32: eq. 18 with M, C, D, g estimated online (module docstring)."""
+    name = "chen_adaptive_smc"
+    default_gains = {**ChenSMC.default_gains,
+                     "k1": 0.0015, "k2": 0.02, "k3": 0.02, "k4": 0.02,   # paper, example 2
+                     "nominal_terms": 0.0}   # 1: add the nominal forces outside eq. 31
+
+    def __init__(self, vehicle, gains, scenario):
+        super().__init__(vehicle, gains, scenario)
+        bad = [k for k in ("k1", "k2", "k3", "k4") if not self.gains[k] >= 0]
+        if bad:
+            raise MjauvError(f"controller {self.name!r}, vehicle {vehicle.name!r}: adaptation "
+                             f"gain {bad[0]} must be >= 0, got {self.gains[bad[0]]}")
+        c = self.model.c
+        self.M0 = np.diag(self.M).copy()
+        self.C0 = np.zeros(3)
+        self.D0 = -np.array([c["Xuu"], c["Yvv"], c["Zww"]])
+        self.g0 = -self.model.restoring(frames.mujoco_to_ned_attitude(
+            frames.mat_to_quat(self.R_target)))[:3]
+        self.M_hat, self.C_hat = self.M0.copy(), self.C0.copy()
+        self.D_hat, self.g_hat = self.D0.copy(), self.g0.copy()
+
+    def _force(self, X, s_frd, v, passive):
+        g = self.gains
+        if g["nominal_terms"] > 0:        # eq. 18's nominal force, the estimates' changes
+            force = (self.M_hat * X + (self.C_hat - self.C0) * v
+                     + (self.D_hat - self.D0) * np.abs(v) * v + (self.g_hat - self.g0)
+                     - passive)
+        else:                              # eq. 31 as published
+            force = self.M_hat * X + self.C_hat * v + self.D_hat * np.abs(v) * v + self.g_hat
+        log = {}                          # the estimates this force used (kg, kg/s, kg/m, N)
+        for name, value in (("M_hat", self.M_hat), ("C_hat", self.C_hat),
+                            ("D_hat", self.D_hat), ("g_hat", self.g_hat)):
+            log.update({f"{name}_{a}": float(x) for a, x in zip(_AXES, value, strict=True)})
+        # eq. 32, one Euler step of a control period
+        self.M_hat = self.M_hat - self.dt * g["k1"] * s_frd * X
+        self.C_hat = self.C_hat - self.dt * g["k2"] * s_frd * v / self.M0
+        self.D_hat = self.D_hat - self.dt * g["k3"] * s_frd * np.abs(v) * v / self.M0
+        self.g_hat = self.g_hat - self.dt * g["k4"] * s_frd / self.M0
+        return force, log
