@@ -13,6 +13,10 @@ leader plus N-1 followers in rows of four slots, 12 m apart, behind it.  Each ca
 * ``us_per_vehicle_second``: wall microseconds per vehicle per simulated second, which
   should stay roughly flat as N grows (no quadratic neighbour search or channel).
 
+The 5-vehicle case runs a second time with ``integrator = "Euler"`` (the demo ships RK4,
+as DESIGN.md asks): physics is then about a quarter of the cost, so the ratio shows how
+much of the wall time is MuJoCo and how much the Python control loop.
+
 A measurement, not a test: targets are reported as met or not; exit code 0.
 """
 import argparse
@@ -32,9 +36,11 @@ DEMO = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
 TARGETS = {"rtf_5_min": 300.0, "recording_cost_max": 0.20}
 
 
-def fleet_scenario(n, duration):
+def fleet_scenario(n, duration, integrator=None):
     with open(DEMO, "rb") as f:
         data = tomllib.load(f)
+    if integrator is not None:
+        data["simulation"]["integrator"] = integrator
     leader = dict(data["vehicles"][0])
     vehicles = [leader]
     for k in range(n - 1):
@@ -50,8 +56,8 @@ def fleet_scenario(n, duration):
     return scenario_from_dict(data, path=DEMO)
 
 
-def measure(n, duration):
-    sc = fleet_scenario(n, duration)
+def measure(n, duration, integrator=None):
+    sc = fleet_scenario(n, duration, integrator)
     sim = Simulation(sc)
     t0 = time.perf_counter()
     result = sim.run()
@@ -74,10 +80,14 @@ def main():
     args = ap.parse_args()
     duration = 10.0 if args.quick else 100.0
     cases = {str(n): measure(n, duration) for n in (5, 20, 100)}
+    # the same 5 vehicles with MuJoCo's semi-implicit Euler instead of the demo's RK4
+    # (an opt-in trade: a quarter of the physics cost, first-order accuracy)
+    euler = measure(5, duration, "Euler")
     met = {"rtf_5_min": cases["5"]["rtf"] >= TARGETS["rtf_5_min"],
            "recording_cost_max": all(c["recording_cost"] <= TARGETS["recording_cost_max"]
                                      for c in cases.values())}
-    out = {"duration": duration, "vehicles": cases, "targets": TARGETS, "met": met}
+    out = {"duration": duration, "vehicles": cases, "vehicles_5_euler": euler,
+           "targets": TARGETS, "met": met}
     if args.json:
         print(json.dumps(out))
         return
@@ -86,8 +96,10 @@ def main():
     for n, c in cases.items():
         print(f"{n:>8} {c['rtf']:8.1f} {c['rtf_recorded']:8.1f} {c['recording_cost']:9.2f} "
               f"{c['us_per_vehicle_second']:9.0f}")
+    print(f"{'5 Euler':>8} {euler['rtf']:8.1f} {euler['rtf_recorded']:8.1f} "
+          f"{euler['recording_cost']:9.2f} {euler['us_per_vehicle_second']:9.0f}")
     for k, v in met.items():
-        print(f"target {k} = {TARGETS[k]}: {'met' if v else 'NOT met'}")
+        print(f"target {k} = {TARGETS[k]}: {'met' if v else 'NOT met'} (RK4, as shipped)")
 
 
 if __name__ == "__main__":
