@@ -24,7 +24,9 @@ their paths, always the same nine files whatever the run:
   unwrapped, i.e. continuous through north) against time; the path heading dashed.
 - ``errors.png``: the formation error (fleet, the largest follower error) and each
   follower's error, the settling time and band when known, the expectation thresholds;
-  a second panel with the leader's tracking error when there is one.  A run without
+  a second panel with the leader's tracking error when there is one, and one with the
+  observer errors (estimates of the leader position against the truth) when a
+  controller logs estimates.  A run without
   followers or tracking error gets the figure with a note saying so.
 - ``actuators.png``: per vehicle (columns) the propeller rpm and the four fin angles
   (deg), command dashed, actual solid; the four tunnel thrusters (N) as more rows when
@@ -404,8 +406,11 @@ def _errors(fig, run, settling_band=None):
     fe = np.asarray(fe, float) if fe is not None and np.ndim(fe) == 2 and len(fe) == run.K \
         else None
     track = _series_1d(run, "tracking_error")
+    obs = run.s.get("observer_error")
+    obs = (np.asarray(obs, float) if obs is not None and np.shape(obs) == (run.K, run.n)
+           and np.isfinite(obs).any() else None)
     has_formation = fleet is not None or (fe is not None and fe.shape[1] > 0)
-    rows = int(has_formation) + int(track is not None)
+    rows = int(has_formation) + int(track is not None) + int(obs is not None)
     fig.set_size_inches(10.0, 4.2 + 3.3 * max(rows - 1, 0))
     fig.suptitle(run.title("formation and tracking errors"))
     if rows == 0:
@@ -458,6 +463,25 @@ def _errors(fig, run, settling_band=None):
         _error_limits(ax, track, thr)
         ax.grid(alpha=0.3)
         _legend(ax, loc="upper right")
+    if obs is not None:             # estimates of the leader position against the truth
+        ax = axes.pop(0)
+        for i in range(run.n):
+            if np.isfinite(obs[:, i]).any():
+                ax.plot(run.t, obs[:, i], color=run.colour(i), lw=1.2, label=run.names[i])
+        band = metrics.get("observer_band")
+        if _finite(band):
+            ax.axhline(float(band), color="tab:green", ls="--", lw=1.0,
+                       label=f"observer band {float(band):.3g} m")
+        ts = metrics.get("observer_settling_time")
+        if _finite(ts):
+            ax.axvline(float(ts), color="tab:green", lw=1.4, ls="-.",
+                       label=f"all within the band after {float(ts):.1f} s")
+        ax.set_yscale("log")        # metres at the start, centimetres of chattering later
+        ax.set_ylabel("observer error (m)")
+        ax.set_title("observer: estimate of the leader position minus the true leader",
+                     fontsize=10)
+        ax.grid(alpha=0.3, which="both")
+        _legend(ax, loc="upper right", ncols=2 if run.n > 3 else 1)
     _time_axis(fig.axes[-1], run)
 
 
