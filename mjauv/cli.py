@@ -168,7 +168,6 @@ class _Progress:
 def _run_scenario(args) -> int:
     from mjauv import recording
     from mjauv.scenario import load_scenario
-    from mjauv.simulation import Simulation
 
     path = args.file or DEMO
     scenario = load_scenario(path)
@@ -178,7 +177,7 @@ def _run_scenario(args) -> int:
         import dataclasses
         scenario = dataclasses.replace(scenario, simulation=dataclasses.replace(
             scenario.simulation, duration=args.duration))
-    sim = Simulation(scenario, seed=args.seed)
+    sim = _build(path, scenario, args.seed)
     show = not args.quiet and sys.stderr.isatty()
     progress = _Progress()
     import time as _time
@@ -245,9 +244,23 @@ def _print_summary(result):
     print("passed" if result.passed else "FAILED")
 
 
+def _build(path, scenario, seed=None):
+    """The Simulation of a loaded scenario; its errors (controller gains, the model) name
+    the file like the loader's do."""
+    from mjauv.simulation import Simulation
+    try:
+        return Simulation(scenario, seed=seed)
+    except MjauvError as e:
+        message = str(e)
+        if not message.startswith(str(path)):
+            raise MjauvError(f"{path}: {message}") from None
+        raise
+
+
 def _validate(args) -> int:
     from mjauv.scenario import load_scenario
     sc = load_scenario(args.file)
+    _build(args.file, sc)            # controllers check their gains, MuJoCo compiles the world
     print(f"{args.file}: ok ({len(sc.vehicles)} vehicles, controller {sc.controller.name}, "
           f"{sc.simulation.duration:g} s)")
     return 0

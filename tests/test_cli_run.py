@@ -223,6 +223,8 @@ BAD = {
                        "communication.extra_delay"),
     "unknown_model": (BASE + 'model = "remus200"\n', "vehicles[0].model"),
     "unknown_controller": (BASE + '[controller]\nname = "no_such_law"\n', "controller.name"),
+    "bad_gain": (BASE + '[controller]\nname = "flocking_smc"\n[controller.gains]\n'
+                 'eta = "fast"\n', "gain eta must be a number > 0"),
     "toml_syntax": (BASE.replace("[simulation]", "[simulation"), "TOML syntax error"),
     "missing_file": (None, "no such scenario file"),
 }
@@ -259,6 +261,13 @@ def test_bad_input_one_line_exit_2_nothing_written(case, tmp_path, capfd, monkey
     assert BAD[case][1] in lines[0]
     assert not out.exists() and not summary.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ([path.name] if path.exists() else [])
+
+
+def test_validate_checks_the_controller_gains_too(tmp_path, capfd):
+    path = _bad_file(tmp_path, "bad_gain")
+    assert cli.main(["validate", str(path)]) == 2
+    err = capfd.readouterr().err.splitlines()
+    assert len(err) == 1 and str(path) in err[0] and "gain eta" in err[0]
 
 
 @pytest.mark.parametrize("case", ["unknown_key", "missing_file"])

@@ -3,7 +3,8 @@
 Files of at most ``FULL_RUN_LIMIT`` simulated seconds run in full (settling times and
 final errors need the whole run); longer ones run ``SHORT_RUN`` seconds and must only
 stay finite and collision-free.  Contacts are failures except in a file whose
-expectations record them (``collisions_min``, the ``*_paper`` files).  New files in scenarios/ are picked up automatically.
+expectations record them (``collisions_min``, the ``*_paper`` files).  New files in
+scenarios/ are picked up automatically.
 """
 import dataclasses
 from pathlib import Path

@@ -86,10 +86,17 @@ class FlockingSMC(Controller):
         if g["consensus"] not in ("single", "double"):
             raise MjauvError(f"controller {self.name!r}: gain consensus must be 'single' or "
                              f"'double', got {g['consensus']!r}")
-        for k in ("k_c", "beta", "lambda", "eta", "phi", "max_age"):
-            if not float(g[k]) > 0:
-                raise MjauvError(f"controller {self.name!r}: gain {k} must be > 0, "
+        for k in ("k_c", "beta", "lambda", "eta", "phi", "max_age", "speed_floor"):
+            if isinstance(g[k], bool) or not isinstance(g[k], (int, float)) or not g[k] > 0:
+                raise MjauvError(f"controller {self.name!r}: gain {k} must be a number > 0, "
                                  f"got {g[k]!r}")
+        for k in ("output_lead", "depth", "rpm_min", "rpm_max"):
+            if isinstance(g[k], bool) or not isinstance(g[k], (int, float)):
+                raise MjauvError(f"controller {self.name!r}: gain {k} must be a number, "
+                                 f"got {g[k]!r}")
+        if g["rpm_min"] > g["rpm_max"]:
+            raise MjauvError(f"controller {self.name!r}: gain rpm_min ({g['rpm_min']}) is "
+                             f"above rpm_max ({g['rpm_max']})")
         self.dt = 1.0 / scenario.simulation.control_rate
         self.model = ReferenceModel("remus100")
         self.M = (self.model.MRB + self.model.MA)[np.ix_(_UVR, _UVR)]
