@@ -54,3 +54,22 @@ def test_pch_edges_must_name_vehicles():
     })
     with pytest.raises(MjauvError, match=r"gains.edges\[0\] must be \[tail, head, zx, zy\]"):
         Simulation(sc)
+
+
+@pytest.mark.parametrize("name", controllers.available())
+def test_a_gain_of_the_wrong_kind_is_one_line(name):
+    """Every law: a number given as text (or the like) is a one-line error, not a crash."""
+    cls = controllers.get(name)
+    key = next(k for k, v in cls.default_gains.items()
+               if isinstance(v, (int, float)) and not isinstance(v, bool))
+    model = cls.models[0] if cls.models else "remus100"
+    sc = scenario_from_dict({
+        "simulation": {"duration": 1.0},
+        "leader": {"type": "line", "virtual": True, "start": [0, 0, -5], "speed": 0.5},
+        "vehicles": [{"name": "a", "model": model, "position": [0, 0, -5]}],
+        "controller": {"name": name, "gains": {key: "oops"}},
+    })
+    with pytest.raises(MjauvError) as e:
+        Simulation(sc)
+    assert f"gain {key} must be a number, got 'oops'" in str(e.value)
+    assert "\n" not in str(e.value)

@@ -79,6 +79,11 @@ class Controller:
             raise MjauvError(f"controller {self.name!r}: unknown gain(s) "
                              f"{', '.join(sorted(unknown))}; known: "
                              f"{', '.join(sorted(self.default_gains))}")
+        for key, value in gains.items():
+            want = _gain_kind(self.default_gains[key])
+            if want is not None and _gain_kind(value) != want:
+                raise MjauvError(f"controller {self.name!r}: gain {key} must be {want}, "
+                                 f"got {value!r}")
         self.vehicle = vehicle
         self.gains = {**self.default_gains, **gains}
         self.scenario = scenario
@@ -92,6 +97,19 @@ class Controller:
 
     def __call__(self, obs: Observation, inbox: list) -> Command:
         raise NotImplementedError
+
+
+def _gain_kind(value):
+    """What kind of value a gain is, as a phrase for errors (None: anything goes)."""
+    if isinstance(value, bool):
+        return "true or false"
+    if isinstance(value, (int, float)):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, (list, tuple)):
+        return "a list"
+    return None
 
 
 def _quat_to_mat(q):
