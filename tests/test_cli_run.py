@@ -224,7 +224,7 @@ BAD = {
     "unknown_model": (BASE + 'model = "remus200"\n', "vehicles[0].model"),
     "unknown_controller": (BASE + '[controller]\nname = "no_such_law"\n', "controller.name"),
     "bad_gain": (BASE + '[controller]\nname = "flocking_smc"\n[controller.gains]\n'
-                 'eta = "fast"\n', "gain eta must be a number > 0"),
+                 'eta = "fast"\n', "gain eta must be a number, got 'fast'"),
     "toml_syntax": (BASE.replace("[simulation]", "[simulation"), "TOML syntax error"),
     "missing_file": (None, "no such scenario file"),
 }

@@ -169,9 +169,9 @@ def test_connectivity_expectations_need_two_vehicles():
 def test_flocking_gains_are_checked():
     with pytest.raises(MjauvError, match="consensus must be 'single' or 'double'"):
         Simulation(_with_gains(FLOCK, duration=1.0, consensus="triple"))
-    with pytest.raises(MjauvError, match="lambda must be a number > 0"):
+    with pytest.raises(MjauvError, match="lambda must be > 0"):
         Simulation(_with_gains(FLOCK, duration=1.0, **{"lambda": 0.0}))
-    with pytest.raises(MjauvError, match="eta must be a number > 0, got 'fast'"):
+    with pytest.raises(MjauvError, match="eta must be a number, got 'fast'"):
         Simulation(_with_gains(FLOCK, duration=1.0, eta="fast"))
     with pytest.raises(MjauvError, match="rpm_min .* is above rpm_max"):
         Simulation(_with_gains(FLOCK, duration=1.0, rpm_min=1600.0))

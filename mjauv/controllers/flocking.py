@@ -87,12 +87,8 @@ class FlockingSMC(Controller):
             raise MjauvError(f"controller {self.name!r}: gain consensus must be 'single' or "
                              f"'double', got {g['consensus']!r}")
         for k in ("k_c", "beta", "lambda", "eta", "phi", "max_age", "speed_floor"):
-            if isinstance(g[k], bool) or not isinstance(g[k], (int, float)) or not g[k] > 0:
-                raise MjauvError(f"controller {self.name!r}: gain {k} must be a number > 0, "
-                                 f"got {g[k]!r}")
-        for k in ("output_lead", "depth", "rpm_min", "rpm_max"):
-            if isinstance(g[k], bool) or not isinstance(g[k], (int, float)):
-                raise MjauvError(f"controller {self.name!r}: gain {k} must be a number, "
+            if not g[k] > 0:            # (the base class has checked they are numbers)
+                raise MjauvError(f"controller {self.name!r}: gain {k} must be > 0, "
                                  f"got {g[k]!r}")
         if g["rpm_min"] > g["rpm_max"]:
             raise MjauvError(f"controller {self.name!r}: gain rpm_min ({g['rpm_min']}) is "
