@@ -72,7 +72,9 @@ def _positions(positions) -> np.ndarray:
 
 class CurrentField:
     """A water velocity field, world ENU (m/s).  Subclasses implement ``velocity``;
-    steady fields keep ``rate`` = 0 and ``step`` a no-op."""
+    steady fields keep ``rate`` = 0 and ``step`` a no-op; fields the same everywhere set
+    ``uniform`` (no convective rate for a hull moving through them)."""
+    uniform = False
 
     def velocity(self, t: float, positions) -> np.ndarray:
         """Water velocity (m/s, world ENU) at ``positions`` (..., 3) (m, world ENU)."""
@@ -113,6 +115,7 @@ class CurrentField:
 
 class ConstantCurrent(CurrentField):
     """The same velocity ``velocity`` (m/s, world ENU) everywhere, at all times."""
+    uniform = True
 
     def __init__(self, velocity=(0.0, 0.0, 0.0)):
         self.value = _vector("velocity", velocity, 3, "[vx, vy, vz] (m/s, world ENU)")
@@ -134,6 +137,7 @@ class GaussMarkovCurrent(CurrentField):
     ``rate`` is the expected drift -(v - mean)/T (m/s^2), the noise having zero mean.
     ``seed``: an int, or a ``numpy.random.SeedSequence`` used as given.
     """
+    uniform = True
 
     def __init__(self, mean=(0.0, 0.0, 0.0), time_constant=60.0, intensity=0.0,
                  bounds=None, seed: int | np.random.SeedSequence = 0):
@@ -362,6 +366,7 @@ class SumCurrent(CurrentField):
 
     def __init__(self, parts: Sequence[CurrentField]):
         self.parts = list(parts)
+        self.uniform = all(f.uniform for f in self.parts)
 
     def velocity(self, t, positions):
         p = _positions(positions)

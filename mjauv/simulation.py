@@ -318,6 +318,8 @@ class Simulation:
     def _nonfinite(self) -> np.ndarray:
         """Per vehicle: is any of its position or velocity NaN or infinite?"""
         d = self.data
+        if np.isfinite(d.qvel).all() and np.isfinite(d.qpos).all():     # the usual case
+            return np.zeros(self.n, bool)
         return ~(np.all(np.isfinite(d.qvel[self._lin_dofs]), axis=1)
                  & np.all(np.isfinite(d.qpos[self._qpos_rows]), axis=1))
 
@@ -350,6 +352,8 @@ class Simulation:
         """Rate of change of the current seen by each moving hull (m/s^2): the field's own
         rate plus the convective part (v . grad) v_c, by a finite difference along the
         hull's velocity over ``h`` seconds (zero for uniform fields)."""
+        if self.current.uniform:               # the same everywhere: no convective part
+            return self.current.rate(t, pos)
         v = self.data.qvel[self._lin_dofs]
         convective = (self.current.velocity(t, pos + v * h) - self._cur) / h
         return self.current.rate(t, pos) + convective
