@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from mjauv.errors import MjauvError
+from mjauv.metrics import settling_time
 from mjauv.scenario import load_scenario
 from mjauv.simulation import Simulation, run
 
@@ -70,8 +71,11 @@ def test_adaptive_law_against_eq_18_on_the_hull(smc):
     m = {k: r.summary["metrics"] for k, r in
          (("smc", smc), ("adaptive", adaptive), ("eq18", eq18))}
     # against chen_smc.toml (example 1 gains) the adaptive scenario settles in the half
-    # hull length band 200 s earlier and has a smaller integral error ...
-    assert m["adaptive"]["settling_time"] < m["smc"]["settling_time"] - 100.0
+    # hull length band 200 s earlier and has a smaller integral error ... (chen_smc.toml's
+    # own band is a hull length: its settling in half of one is measured here)
+    half = settling_time(smc.series["t"], smc.series["formation_error"], 0.67)
+    assert m["adaptive"]["settling_band"] == 0.67
+    assert m["adaptive"]["settling_time"] < half - 100.0
     assert m["adaptive"]["formation_iae"] < 0.8 * m["smc"]["formation_iae"]
     # ... but the example 2 gains do most of it: eq. 18 with those gains settles only
     # about a second later, with 7 % more integral error, and ends a little farther
