@@ -25,11 +25,16 @@ class _Parser(argparse.ArgumentParser):
 
 def _maneuver_parser(sub):
     p = sub.add_parser("maneuver", help="standard maneuvers of one hull")
-    p.add_argument("kind", choices=["speed-trial", "turning-circle", "zigzag", "pitch-step"])
+    p.add_argument("kind", choices=["speed-trial", "turning-circle", "zigzag", "pitch-step",
+                                    "spiral"])
     p.add_argument("--rpm", type=float, default=1500.0, help="propeller speed (rev/min)")
     p.add_argument("--rudder-deg", type=float, default=None,
                    help="rudder angle, Prestero's sign: + turns to port (turning circle "
-                        "default 8, zigzag default 10)")
+                        "default 8, zigzag default 10, spiral: the largest angle, default 6)")
+    p.add_argument("--step-deg", type=float, default=1.0,
+                   help="spiral: rudder step between holds (deg)")
+    p.add_argument("--hold", type=float, default=60.0,
+                   help="spiral: seconds each rudder angle is held")
     p.add_argument("--heading-deg", type=float, default=10.0,
                    help="zigzag: heading change that reverses the rudder (deg)")
     p.add_argument("--stern-plane-deg", type=float, default=-4.0,
@@ -77,6 +82,15 @@ def _run_maneuver(args) -> int:
             heading_change=math.radians(args.heading_deg), **common)
     elif kind == "pitch-step":
         result = maneuvers.pitch_step(step=math.radians(args.stern_plane_deg), **common)
+    elif kind == "spiral":
+        largest = 6.0 if args.rudder_deg is None else args.rudder_deg
+        if not (math.isfinite(args.step_deg) and 0 < args.step_deg <= largest <= 13.6
+                and math.isfinite(args.hold) and args.hold > 0):
+            raise MjauvError("spiral needs 0 < --step-deg <= --rudder-deg <= 13.6 and "
+                             f"--hold > 0, got {args.step_deg}, {largest}, {args.hold}")
+        common.pop("duration", None)
+        result = maneuvers.spiral(rudder_max=math.radians(largest),
+                                  step=math.radians(args.step_deg), hold=args.hold, **common)
     else:
         result = maneuvers.speed_trial(**common)
 
@@ -91,9 +105,14 @@ def _run_maneuver(args) -> int:
     else:
         print(f"{result.name} ({args.variant}, {args.coefficients} coefficients, "
               f"{args.fin_model} fins, {args.rpm:g} rpm)")
-        width = max(len(k) for k in result.metrics)
-        for k, v in result.metrics.items():
+        scalars = {k: v for k, v in result.metrics.items() if not isinstance(v, list)}
+        width = max(len(k) for k in scalars)
+        for k, v in scalars.items():
             print(f"  {k:<{width}}  {v:.4g}" if isinstance(v, float) else f"  {k:<{width}}  {v}")
+        if "steps" in result.metrics:          # spiral: one row per held rudder angle
+            print(f"  {'branch':<6} {'rudder (deg)':>12} {'yaw rate (deg/s, + stbd)':>26}")
+            for branch, rudder, rate in result.metrics["steps"]:
+                print(f"  {branch:<6} {rudder:12.2f} {rate:26.3f}")
     return 0
 
 

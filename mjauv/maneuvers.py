@@ -11,6 +11,8 @@ number of Prestero (2001) was taken), then executes the test:
   overshoot angles.
 - ``pitch_step``: fixed stern plane from the trim, heading held; pitch and depth change
   after ``probe`` seconds (Prestero's 2 s steps) and the steady pitch and dive rate.
+- ``spiral``: Dieudonne spiral, the rudder stepped down and back up; steady yaw rate per
+  angle and the width of any hysteresis loop (directional instability).
 
 Common options: ``initial_speed`` (m/s at the start of the approach; default the
 sea-trial ratio 1.51 m/s per 1500 rpm, 0 starts from rest with the propeller stopped),
@@ -258,5 +260,48 @@ def pitch_step(step=math.radians(-4.0), rpm=1500.0, duration=20.0, probe=2.0,
                                                "rpm": rpm, **options})
 
 
+def spiral(rudder_max=math.radians(6.0), step=math.radians(1.0), hold=60.0, rpm=1500.0,
+           approach=60.0, **options) -> ManeuverResult:
+    """Dieudonne spiral: the rudder stepped from +``rudder_max`` down to -``rudder_max`` and
+    back up by ``step`` (rad), each angle held ``hold`` s, depth held; the steady yaw rate
+    (mean over the last third of each hold) against the rudder angle, down and up.
+
+    A directionally stable hull gives one curve through the origin; an unstable one a
+    hysteresis loop: over a range of rudder angles it keeps turning the way it turned
+    before.  ``hysteresis_width_deg`` is the span of angles at which the two branches turn
+    in opposite directions (0: none); ``steps`` lists (branch, rudder_deg, yaw_rate_deg_s),
+    yaw rate positive to starboard (FRD r), rudder in Prestero's sign (+ turns to port).
+    """
+    if not (step > 0 and rudder_max >= step and hold > 0):
+        raise ValueError("spiral needs 0 < step <= rudder_max and hold > 0")
+    run = _run(rpm, approach, **options)
+    n = int(round(rudder_max / step))
+    down = [rudder_max - k * step for k in range(2 * n + 1)]       # +max ... -max
+    branches = (("down", down), ("up", down[::-1][1:]))              # -max + step ... +max
+    periods = int(round(hold / CONTROL_PERIOD))
+    r_col = SERIES.index("r")
+    steps = []
+    for branch, angles in branches:
+        for angle in angles:
+            for _ in range(periods):
+                run.advance(rudder=angle)
+            last = np.array([row[r_col] for row in run.rows[-periods // 3:]])
+            steps.append((branch, round(math.degrees(angle), 6),
+                          math.degrees(float(np.mean(last)))))
+    rate = {(b, a): r for b, a, r in steps}
+    opposite = [a for (b, a) in rate if b == "down" and ("up", a) in rate
+                and np.sign(rate[("down", a)]) != np.sign(rate[("up", a)])]
+    m = {
+        "hysteresis_width_deg": (max(opposite) - min(opposite) + math.degrees(step)
+                                 if opposite else 0.0),
+        "directionally_unstable": bool(opposite),
+        "yaw_rate_zero_rudder_down_deg_s": rate.get(("down", 0.0), math.nan),
+        "yaw_rate_zero_rudder_up_deg_s": rate.get(("up", 0.0), math.nan),
+        "steps": steps,
+    }
+    return ManeuverResult("spiral", m, run.series(), {"rudder_max": rudder_max, "step": step,
+                                                       "hold": hold, "rpm": rpm, **options})
+
+
 MANEUVERS = {"speed-trial": speed_trial, "turning-circle": turning_circle, "zigzag": zigzag,
-             "pitch-step": pitch_step}
+             "pitch-step": pitch_step, "spiral": spiral}

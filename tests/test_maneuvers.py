@@ -101,3 +101,25 @@ def test_cli_table_output():
                         "--approach", "20", "--duration", "5"],
                        capture_output=True, text=True, check=True)
     assert "pitch_change_at_probe_deg" in r.stdout
+
+
+def test_spiral_shows_the_hulls_directional_instability():
+    """Measured truth of the model (adjusted coefficients, surface fins, 1390 rpm): the
+    spiral's down and up branches differ over a rudder range of about three degrees (a
+    hysteresis loop: the hull keeps turning the way it turned), biased to port by the
+    propeller torque; outside the loop the branches coincide."""
+    r = maneuvers.spiral(rudder_max=math.radians(3.0), step=math.radians(1.0), hold=40.0,
+                         rpm=1390.0)
+    m = r.metrics
+    rate = {(b, a): y for b, a, y in m["steps"]}
+    assert m["directionally_unstable"] and m["hysteresis_width_deg"] >= 2.0
+    assert rate[("down", 3.0)] < -5.0 and rate[("down", -3.0)] > 5.0   # port, starboard
+    assert rate[("down", 0.0)] < 0 < rate[("up", 0.0)]                 # inside the loop
+    assert abs(rate[("down", 3.0)] - rate[("up", 3.0)]) < 0.1           # outside it
+    down = [rate[("down", a)] for a in (3.0, 2.0, 1.0, 0.0, -1.0, -2.0, -3.0)]
+    assert all(x < y for x, y in zip(down, down[1:], strict=False))    # more starboard
+
+
+def test_spiral_needs_a_sensible_ladder():
+    with pytest.raises(ValueError, match="spiral needs"):
+        maneuvers.spiral(rudder_max=math.radians(1.0), step=math.radians(2.0))
