@@ -47,6 +47,13 @@ class Observation:
     reference: dict | None = None
     truth: dict | None = None
 
+    def depth_at_cb(self) -> float:
+        """Depth of the centre of buoyancy (m, positive down): the depth sensor sits above
+        and ahead of it, so depth_cb = depth_sensor + (R r_sensor)_z."""
+        from mjauv.vehicles import SENSOR_SITES
+        return self.depth + float(_quat_to_mat(self.quaternion)[2]
+                                  @ np.asarray(SENSOR_SITES["depth"], float))
+
 
 @dataclass
 class Command:

@@ -56,8 +56,8 @@ _UVR = [0, 1, 5]      # surge, sway, yaw in the 6-DOF (FRD) vectors
 
 
 def _ned(v):
-    """World ENU (x east, y north) to NED horizontal (north, east)."""
-    return np.array([v[1], v[0]], float)
+    """World ENU vector to its NED horizontal part (north, east)."""
+    return frames.enu_to_ned(v)[:2]
 
 
 @register
@@ -99,7 +99,6 @@ class FlockingSMC(Controller):
         self.M_inv = np.linalg.inv(self.M)
         self.propeller = ThrustAllocator("remus100")
         self.depth_ap = DepthAutopilot()
-        self._depth_lever = np.array(SENSOR_SITES["depth"])
         self._dvl_lever = np.array(SENSOR_SITES["dvl"])
         self.delta = _ned(vehicle.offset)          # desired offset, NED horizontal
         self.is_leader = vehicle.role == "leader"
@@ -220,8 +219,8 @@ class FlockingSMC(Controller):
         rudder = clamp(float(rudder), -FIN_LIMIT, FIN_LIMIT)
         rpm = clamp(self.propeller.rpm_for_thrust(float(x_prop), ur),
                     float(g["rpm_min"]), float(g["rpm_max"]))
-        depth = obs.depth + float(frames.quat_to_mat(obs.quaternion)[2] @ self._depth_lever)
-        stern = self.depth_ap(float(g["depth"]), depth, pitch, -float(w[1]), self.dt)
+        stern = self.depth_ap(float(g["depth"]), obs.depth_at_cb(), pitch, -float(w[1]),
+                              self.dt)
         return Command(rpm=rpm, rudder=rudder, stern_plane=stern, log={
             "sigma_norm": float(np.hypot(*sigma)),
             "reference_error": float(np.hypot(*e)),

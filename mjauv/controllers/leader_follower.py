@@ -16,12 +16,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from mjauv.autopilot import DepthAutopilot, HeadingAutopilot, clamp
 from mjauv.controllers import Command, Controller, Observation, register
-from mjauv.frames import quat_to_mat
-from mjauv.vehicles import SENSOR_SITES
 
 
 @register
@@ -49,8 +45,6 @@ class LeaderFollowerLOS(Controller):
         self.speed_integral = 0.0
         self.cross_integral = 0.0
         self.turn_rate = 0.0     # estimated leader course rate (rad/s)
-        # the depth sensor sits above and ahead of the CB: depth_cb = depth_sensor + (R r)_z
-        self._depth_lever = np.array(SENSOR_SITES["depth"])
 
     def _target(self, obs: Observation, inbox):
         """Slot position, its velocity and the path yaw (ENU) for this vehicle, or None."""
@@ -106,7 +100,7 @@ class LeaderFollowerLOS(Controller):
         w = obs.angular_velocity.tolist()              # FLU: q_frd = -w_y, r_frd = -w_z
         target = self._target(obs, inbox)
         u = float(obs.velocity_water[0])
-        depth = obs.depth + float(quat_to_mat(obs.quaternion)[2] @ self._depth_lever)  # at the CB
+        depth = obs.depth_at_cb()
         if target is None:                             # no leader yet: hold course and depth
             speed_cmd, yaw_cmd, depth_cmd = max(u, g["speed_min"]), None, depth
         else:

@@ -26,13 +26,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from mjauv.autopilot import DepthAutopilot, HeadingAutopilot, clamp
 from mjauv.controllers import Command, Controller, Observation, register
 from mjauv.coverage import plan_boustrophedon
-from mjauv.frames import quat_to_mat
-from mjauv.vehicles import SENSOR_SITES
 
 # gains of the region, the path planner and the synchronisation layer, shared by both laws
 SYNC_GAINS = {
@@ -116,7 +112,6 @@ class RegionSearchBase(Controller):
         self.dt = 1.0 / scenario.simulation.control_rate
         self.sync = PathSynchroniser(g, self.dt)
         self.depth_ap = DepthAutopilot()
-        self._depth_lever = np.array(SENSOR_SITES["depth"])
 
     @property
     def s(self):
@@ -130,8 +125,7 @@ class RegionSearchBase(Controller):
     def stern_plane(self, obs):
         """Stern plane (rad) from the depth autopilot holding the ``depth`` gain (m)."""
         pitch = float(obs.rpy_ned[1])
-        depth = obs.depth + float(quat_to_mat(obs.quaternion)[2] @ self._depth_lever)
-        return self.depth_ap(self.gains["depth"], depth, pitch,
+        return self.depth_ap(self.gains["depth"], obs.depth_at_cb(), pitch,
                              -float(obs.angular_velocity[1]), self.dt)
 
     def sync_log(self, along, cross):
