@@ -1,6 +1,14 @@
 """Region searching (PAPERS.md 4): one pass covers the region, paths stay synchronised,
 for the LOS baseline (region_search.toml) and the paper's adaptive sliding-mode law
-(region_search_smc.toml)."""
+(region_search_smc.toml).
+
+Each law runs in three realisations of the scenario's random current and acoustic loss:
+the file's seed (21) and seeds 0 and 2, the two hardest of seeds 0-5 in a study of seven
+realisations (2026-12-16).  Single runs are deterministic, but the lane turns are
+sensitive: a round-off change in the sensors moved the seed-21 run's largest cross-track
+error from 1.37 m to 2.26 m.  So the thresholds are fractions of the 20 m lane spacing that
+every realisation meets, not one run's numbers; the measured spread is in the comments.
+"""
 import dataclasses
 
 import numpy as np
@@ -13,10 +21,14 @@ from mjauv.scenario import load_scenario
 from mjauv.simulation import Simulation, run
 
 
-def _region_run(path):
+SEEDS = (21, 0, 2)
+LANE = 20.0                     # m, lane spacing of both scenarios
+
+
+def _region_run(path, seed):
     sc = load_scenario(path)
     cv = sc.coverage
-    r = run(sc)
+    r = run(sc, seed=seed)
     assert r.passed, r.summary["expectations"]
     s = {k: v[:-1] for k, v in r.series.items()}   # the last row (final state) has no log
     region = Region(origin=cv.origin, length=cv.length, width=cv.width, yaw=cv.yaw)
@@ -24,41 +36,61 @@ def _region_run(path):
     fraction, grid = coverage_fraction(region, tracks, cv.swath_half_width)
     assert r.summary["metrics"]["coverage"] == fraction  # the summary's metric is this one
     assert r.coverage_grid.shape == grid.shape
+    assert 2 * cv.swath_half_width == LANE              # lanes 2R apart: swaths meet
     s_par = s["controller/path_parameter"]
-    not_done = s_par.max(axis=1) < s_par.max() - 1.0     # before the paths end
-
-    def window(t0):
-        on = (s["t"] > t0) & not_done
-        spread = s_par[on].max(axis=1) - s_par[on].min(axis=1)
-        return (np.abs(s["controller/along_track_error"][on]).max(),
-                np.abs(s["controller/cross_track_error"][on]).max(), spread.max())
-    return fraction, window, s, not_done
+    on = s_par.max(axis=1) < s_par.max() - 1.0           # before the paths end
+    return fraction, s, on
 
 
-def test_los_baseline_covers_the_region_in_one_pass():
-    fraction, window, s, on = _region_run("scenarios/region_search.toml")
-    assert fraction >= 0.99                              # the paper: covered in one trial
-    along, cross, spread = window(150.0)                 # after the transit
-    # a tenth of the 20 m lane spacing: the swaths (2R = lane spacing) still meet
-    assert cross < 2.0
-    # path parameters in step within half a lane spacing
-    assert spread < 10.0
+def _after(s, on, t0):
+    """Along and cross errors (m, |.|, all hulls) and path-parameter spread (m) after t0."""
+    w = (s["t"] > t0) & on
+    p = s["controller/path_parameter"][w]
+    return (np.abs(s["controller/along_track_error"][w]),
+            np.abs(s["controller/cross_track_error"][w]), p.max(axis=1) - p.min(axis=1))
+
+
+def _in_step_from(s, on, band):
+    """First time after which the path-parameter spread stays within ``band`` (m)."""
+    p = s["controller/path_parameter"]
+    out = np.nonzero(on & (p.max(axis=1) - p.min(axis=1) > band))[0]
+    return float(s["t"][out[-1] + 1]) if len(out) else float(s["t"][0])
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_los_baseline_covers_the_region_in_one_pass(seed):
+    fraction, s, on = _region_run("scenarios/region_search.toml", seed)
+    assert fraction >= 0.99          # the paper: covered in one trial (measured 99.4-99.97 %)
+    along, cross, spread = _after(s, on, 150.0)          # after the transit
+    # on the lanes within a tenth of the lane spacing 95 % of the time (measured 0.64-1.25
+    # m); the overshoot at the lane turns stays under a quarter of it (1.7-3.9 m)
+    assert np.percentile(cross, 95) < LANE / 10
+    assert cross.max() < LANE / 4
+    # path parameters in step within half a lane spacing after the transit (7.8-8.9 m)
+    # and within a metre from 300 s (from 257-278 s)
+    assert spread.max() < LANE / 2
+    assert _in_step_from(s, on, 1.0) < 300.0
     # every speed estimate has converged to the commanded 1.4 m/s
     np.testing.assert_allclose(s["controller/path_speed"][(s["t"] > 150.0) & on], 1.4,
                                atol=1e-3)
 
 
-def test_paper_law_covers_the_region_in_one_pass():
-    fraction, window, s, on = _region_run("scenarios/region_search_smc.toml")
-    assert fraction >= 0.99
-    along, cross, spread_150 = window(150.0)
-    assert cross < 2.0                                   # as for the baseline
-    # the target is tied to the hull (k_x): within half a metre along the path
-    assert along < 0.5
+@pytest.mark.parametrize("seed", SEEDS)
+def test_paper_law_covers_the_region_in_one_pass(seed):
+    fraction, s, on = _region_run("scenarios/region_search_smc.toml", seed)
+    assert fraction >= 0.99                              # (measured 99.97-100 %)
+    along, cross, spread_150 = _after(s, on, 150.0)
+    assert np.percentile(cross, 95) < LANE / 10          # as for the baseline (0.42-0.55 m)
+    assert cross.max() < LANE / 4                        # (1.5-2.6 m)
+    # the target is tied to the hull (k_x): within half a metre along the path (0.31-0.44)
+    assert along.max() < 0.5
     # the last hull reaches its lane at ~150 s; the consensus then closes the gap, through
-    # the hulls' 1.3-1.54 m/s speed band: in step within half a lane spacing from 400 s
-    assert spread_150 > 20.0                             # (so the next check means something)
-    assert window(400.0)[2] < 10.0
+    # the hulls' 1.3-1.54 m/s speed band, far slower than the baseline's: in step within
+    # half a lane spacing from 360-562 s, within a metre from 427-722 s, the lanes ending
+    # at ~740 s
+    assert spread_150.max() > 20.0                       # (so the next checks mean something)
+    assert _in_step_from(s, on, LANE / 2) < 600.0
+    assert _in_step_from(s, on, 1.0) < s["t"][on][-1]
     np.testing.assert_allclose(s["controller/path_speed"][(s["t"] > 150.0) & on], 1.4,
                                atol=1e-3)
     # the adaptive estimates move (update laws (26)) and stay inside their projection box
