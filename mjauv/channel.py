@@ -360,11 +360,13 @@ class AcousticChannel:
                              "or pass positions=")
         self._sent += 1
         targets = np.flatnonzero(spec.adjacency[sender])
-        self._addressed[sender, targets] += 1
+        self._addressed[sender] += spec.adjacency[sender]
 
         # the sender's transmitter: airtime and queue
         start, airtime = t, 0.0
-        last = self._last_send.setdefault(kind, np.full(self.n, math.nan))
+        last = self._last_send.get(kind)
+        if last is None:
+            last = self._last_send[kind] = np.full(self.n, math.nan)
         period = spec.period if spec.period is not None else t - last[sender]
         last[sender] = t
         if self.bitrate is not None:
@@ -382,19 +384,23 @@ class AcousticChannel:
             return
 
         # range, loss, delay: vectorised over the addressed receivers
-        d = np.linalg.norm(pos[targets] - pos[sender], axis=1)
+        r = pos[targets] - pos[sender]
+        d = np.sqrt(np.einsum("ij,ij->i", r, r))
         near = d <= self.range
-        self._dropped["range"][sender, targets[~near]] += 1
-        targets, d = targets[near], d[near]
+        if not near.all():
+            self._dropped["range"][sender, targets[~near]] += 1
+            targets, d = targets[near], d[near]
         lost = self._loss.lost(sender, targets)
-        self._dropped["loss"][sender, targets[lost]] += 1
-        targets, d = targets[~lost], d[~lost]
+        if lost.any():
+            self._dropped["loss"][sender, targets[lost]] += 1
+            targets, d = targets[~lost], d[~lost]
         if targets.size == 0:
             return
         extra = spec.extra_delay if spec.extra_delay is not None else self._extra
         arrivals = start + airtime + d / self.sound_speed + extra(t, targets.size)
-        order = np.argsort(arrivals, kind="stable")
-        targets, arrivals = targets[order], arrivals[order]
+        if targets.size > 1:
+            order = np.argsort(arrivals, kind="stable")
+            targets, arrivals = targets[order], arrivals[order]
         gains = None
         if spec.fault_fields:
             if spec.fault_gains is not None:

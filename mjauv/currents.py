@@ -70,6 +70,13 @@ def _positions(positions) -> np.ndarray:
     return p
 
 
+def _uniform(value, positions) -> np.ndarray:
+    """``value`` (3,) at every one of ``positions`` (..., 3): a new array."""
+    out = np.empty(_positions(positions).shape)
+    out[...] = value
+    return out
+
+
 class CurrentField:
     """A water velocity field, world ENU (m/s).  Subclasses implement ``velocity``;
     steady fields keep ``rate`` = 0 and ``step`` a no-op; fields the same everywhere set
@@ -121,8 +128,7 @@ class ConstantCurrent(CurrentField):
         self.value = _vector("velocity", velocity, 3, "[vx, vy, vz] (m/s, world ENU)")
 
     def velocity(self, t, positions):
-        p = _positions(positions)
-        return np.broadcast_to(self.value, p.shape).copy()
+        return _uniform(self.value, positions)
 
 
 class GaussMarkovCurrent(CurrentField):
@@ -186,12 +192,10 @@ class GaussMarkovCurrent(CurrentField):
         self.time = float(t)
 
     def velocity(self, t, positions):
-        p = _positions(positions)
-        return np.broadcast_to(self.value, p.shape).copy()
+        return _uniform(self.value, positions)
 
     def rate(self, t, positions):
-        p = _positions(positions)
-        return np.broadcast_to(-(self.value - self.mean) / self.time_constant, p.shape).copy()
+        return _uniform(-(self.value - self.mean) / self.time_constant, positions)
 
 
 class ShearCurrent(CurrentField):

@@ -54,11 +54,19 @@ def set_current(model, data, instance: int, velocity_world, rate_world=(0.0, 0.0
     s[CURRENT_RATE] = rate_world
 
 
-def set_currents(model, data, velocities_world, rates_world=None):
-    """Set the current of every hull at once; arrays of shape (n_hulls, 3), body order."""
-    adr = model.plugin_stateadr[instances(model)]
-    v = np.asarray(velocities_world, float)
-    for k in range(3):
-        data.plugin_state[adr + CURRENT.start + k] = v[:, k]
-        data.plugin_state[adr + CURRENT_RATE.start + k] = (
-            0.0 if rates_world is None else np.asarray(rates_world, float)[:, k])
+def current_rows(model) -> np.ndarray:
+    """(n_hulls, 6) plugin_state indices of each hull's current and its rate, body order."""
+    inst = model.body_plugin[model.body_plugin >= 0]          # instances, in body order
+    return model.plugin_stateadr[inst][:, None] + np.arange(CURRENT.start, CURRENT_RATE.stop)
+
+
+def set_currents(model, data, velocities_world, rates_world=None, rows=None):
+    """Set the current of every hull at once; arrays of shape (n_hulls, 3), body order.
+    ``rows``: ``current_rows(model)``, when the caller keeps it."""
+    if rows is None:
+        rows = current_rows(model)
+    values = np.zeros(rows.shape)
+    values[:, :3] = velocities_world
+    if rates_world is not None:
+        values[:, 3:] = rates_world
+    data.plugin_state[rows] = values

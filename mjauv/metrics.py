@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.sparse.csgraph import connected_components
-from scipy.spatial.distance import pdist
 
 
 def slots(leader_position, path_yaw, offsets):
@@ -31,11 +30,26 @@ def settling_time(t, error, band):
     return float(t[above[-1] + 1])
 
 
+def pair_distances(positions, rows_per_chunk=None):
+    """Distances between every pair of hulls at every time: (K, n (n - 1) / 2), pairs in
+    ``np.triu_indices(n, 1)`` order, from positions (K, n, 3) (m).  Vectorised in chunks
+    of rows, so 100 hulls over a long run stay within a few tens of MB."""
+    K, n = positions.shape[:2]
+    i, j = np.triu_indices(n, 1)
+    if rows_per_chunk is None:
+        rows_per_chunk = max(1, 400_000 // max(1, len(i)))
+    out = np.empty((K, len(i)))
+    for a in range(0, K, rows_per_chunk):
+        p = positions[a:a + rows_per_chunk]
+        out[a:a + rows_per_chunk] = np.linalg.norm(p[:, i] - p[:, j], axis=-1)
+    return out
+
+
 def min_separation(positions):
     """Smallest distance between any two hull centres over the run (m), and when."""
     if positions.shape[1] < 2:
         return float("inf"), float("nan")
-    d = np.array([pdist(p).min() for p in positions])
+    d = pair_distances(positions).min(axis=1)
     k = int(np.argmin(d))
     return float(d[k]), k
 
@@ -48,7 +62,7 @@ def connectivity(t, positions, comm_range):
     split); ``link_breaks`` (times a pair left each other's range after being in it)."""
     K, n = positions.shape[:2]
     iu = np.triu_indices(n, 1)
-    links = np.array([pdist(p) < comm_range for p in positions]).reshape(K, len(iu[0]))
+    links = pair_distances(positions) < comm_range
     # the graph changes only now and then: find its components only where it changed
     changed = np.ones(K, bool)
     changed[1:] = np.any(links[1:] != links[:-1], axis=1)

@@ -7,6 +7,8 @@ Parameters as validated by mjauv.scenario (LeaderConfig.params).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.linalg import expm
 
@@ -21,7 +23,7 @@ class Path:
 
     def __call__(self, t: float) -> dict:
         p, v = self.sample(np.asarray(t, float))
-        return {"position": p, "velocity": v, "yaw": float(np.arctan2(v[1], v[0]))}
+        return {"position": p, "velocity": v, "yaw": math.atan2(v[1], v[0])}
 
 
 class Circle(Path):
@@ -47,7 +49,10 @@ class Line(Path):
         self.v = float(speed) * np.array([np.cos(yaw), np.sin(yaw), 0.0])
 
     def sample(self, t):
-        t = np.asarray(t, float)[..., None]
+        t = np.asarray(t, float)
+        if t.ndim == 0:                      # one time: the simulation's every period
+            return self.p0 + self.v * float(t), self.v.copy()
+        t = t[..., None]
         return self.p0 + self.v * t, np.broadcast_to(self.v, t.shape[:-1] + (3,)).copy()
 
 

@@ -10,6 +10,7 @@ with their limits; the buffers record the period.  Then MuJoCo steps the physics
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -104,6 +105,7 @@ class Simulation:
         m = self.model
         self.ctrl_index = np.stack([self.w.ctrl[a] for a in COMMANDS], axis=1)   # (n, 9)
         rng = m.actuator_ctrlrange
+        self._ctrl_rows, self._ctrl_present = np.maximum(self.ctrl_index, 0), self.ctrl_index >= 0
         self.ctrl_limit = np.where(self.ctrl_index >= 0,
                                    np.abs(rng[np.maximum(self.ctrl_index, 0), 1]), 1.0)
         self.noise = [v.noise for v in vs]
@@ -138,6 +140,11 @@ class Simulation:
         adr = self.model.plugin_stateadr[self.w.instance][:, None]   # rpm, fins, tunnels
         self._actuator_state = adr + np.concatenate([[hydro.RPM], hydro.FIN.start + np.arange(4),
                                                      hydro.TUNNEL.start + np.arange(4)])
+        self._current_rows = hydro.current_rows(self.model)
+        self._sensor_rows = np.concatenate([self.w.sensor[k] for k in (
+            "imu_gyro", "imu_accelerometer", "imu_orientation", "dvl_velocity",
+            "depth_position")], axis=1)                   # (n, 16)
+        self._fix_every_period = bool(np.all(self._noise_period["position_rate"] == 0))
         self._k = 0                                  # rows recorded
         self.diverged = None
         self._record()
@@ -188,67 +195,83 @@ class Simulation:
         """
         m, d, w, t, n, rng = self.model, self.data, self.w, self.time, self.n, self.rng
         std, period, noisy = self._noise_std, self._noise_period, self._noisy
-        sd = d.sensordata
 
         def noise(key, shape):
             if not noisy[key]:
                 return 0.0
             return rng.normal(size=shape) * (std[key][:, None] if len(shape) > 1 else std[key])
 
-        gyro = sd[w.sensor["imu_gyro"]] + noise("gyro_std", (n, 3))
-        accel = sd[w.sensor["imu_accelerometer"]] + noise("accel_std", (n, 3))
-        quat = sd[w.sensor["imu_orientation"]]
+        imu = d.sensordata[self._sensor_rows]         # (n, 16): one gather, then views
+        gyro = imu[:, 0:3]
+        accel = imu[:, 3:6]
+        quat = imu[:, 6:10]
+        vel_ground = imu[:, 10:13]
+        depth = -imu[:, 15]
+        if noisy["gyro_std"]:
+            gyro = gyro + noise("gyro_std", (n, 3))
+        if noisy["accel_std"]:
+            accel = accel + noise("accel_std", (n, 3))
         heading_error = noise("heading_std", (n,))
-        if noisy["heading_std"]:
-            quat = _rotate_yaw(quat, heading_error)
-        vel_ground = sd[w.sensor["dvl_velocity"]]
-        depth = -sd[w.sensor["depth_position"]][:, 2] + noise("depth_std", (n,))
+        if noisy["depth_std"]:
+            depth = depth + noise("depth_std", (n,))
         pos = self._true_positions()
         # slower sensors update on their own schedule (held in between); a reading is due
         # in the first control period at or after its scheduled time
-        fix_due = t >= self._next_fix - 1e-9
-        if fix_due.any():
-            self._fix[fix_due] = (pos + noise("position_std", (n, 3)))[fix_due]
-            self._next_fix[fix_due] += np.maximum(period["position_rate"][fix_due], 1e-12)
-            self._next_fix[fix_due & (period["position_rate"] == 0)] = t   # every period
-        dvl_due = t >= self._next_dvl - 1e-9
-        if dvl_due.any() and noisy["dvl_std"]:
-            self._dvl[dvl_due] = noise("dvl_std", (n, 3))[dvl_due]
-        self._next_dvl[dvl_due] += np.maximum(period["dvl_rate"][dvl_due], 1e-12)
-        self._next_dvl[dvl_due & (period["dvl_rate"] == 0)] = t
+        if self._fix_every_period and not noisy["position_std"]:
+            self._fix = pos
+        else:
+            fix_due = t >= self._next_fix - 1e-9
+            if fix_due.any():
+                self._fix[fix_due] = (pos + noise("position_std", (n, 3)))[fix_due]
+                self._next_fix[fix_due] += np.maximum(period["position_rate"][fix_due], 1e-12)
+                self._next_fix[fix_due & (period["position_rate"] == 0)] = t   # every period
+        if noisy["dvl_std"]:
+            dvl_due = t >= self._next_dvl - 1e-9
+            if dvl_due.any():
+                self._dvl[dvl_due] = noise("dvl_std", (n, 3))[dvl_due]
+            self._next_dvl[dvl_due] += np.maximum(period["dvl_rate"][dvl_due], 1e-12)
+            self._next_dvl[dvl_due & (period["dvl_rate"] == 0)] = t
         if self._cur_time != t:                 # called from a notebook between periods
             self._cur, self._cur_time = self.current.velocity(t, pos), t
         R = d.xmat[w.body].reshape(-1, 3, 3)    # body FLU -> world ENU
-        vel_water = vel_ground - np.einsum("nji,nj->ni", R, self._cur) + self._dvl
+        # water-track: the ground velocity less the current, both in body axes (R^T v_c)
+        vel_water = vel_ground - np.matmul(self._cur[:, None, :], R)[:, 0]
+        if noisy["dvl_std"]:
+            vel_water = vel_water + self._dvl
+            vel_ground = vel_ground + self._dvl
         seabed = self.scenario.environment.seabed_depth
         lock = (pos[:, 2] + seabed < DVL_BOTTOM_LOCK) if seabed is not None else np.zeros(n, bool)
-        vel_ground = vel_ground + self._dvl
         # Fossen roll, pitch, heading from R_ned_frd = P R T, written out element by element:
         # R_ned = [[R10, -R11, -R12], [R00, -R01, -R02], [-R20, R21, R22]]
-        rpy = np.stack([np.arctan2(R[:, 2, 1], R[:, 2, 2]),
-                        np.arcsin(np.clip(R[:, 2, 0], -1.0, 1.0)),
-                        np.arctan2(R[:, 0, 0], R[:, 1, 0]) - heading_error], axis=1)
-        adr = m.plugin_stateadr[w.instance]
-        ps = d.plugin_state
-        rpm = ps[adr + hydro.RPM]
-        fins = ps[adr[:, None] + hydro.FIN.start + np.arange(4)]
-        tunnels = ps[adr[:, None] + hydro.TUNNEL.start + np.arange(4)]
+        rpy = np.empty((n, 3))
+        rpy[:, 0] = np.arctan2(R[:, 2, 1], R[:, 2, 2])
+        rpy[:, 1] = np.arcsin(np.clip(R[:, 2, 0], -1.0, 1.0))
+        rpy[:, 2] = np.arctan2(R[:, 0, 0], R[:, 1, 0])
+        if noisy["heading_std"]:                # a compass error: the attitude turned about z
+            quat = _rotate_yaw(quat, heading_error)
+            rpy[:, 2] -= heading_error
+            c, s = np.cos(heading_error), np.sin(heading_error)
+            Rz = np.zeros((n, 3, 3))
+            Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1], Rz[:, 2, 2] = c, -s, s, c, 1.0
+            R = Rz @ R
+        actual = d.plugin_state[self._actuator_state]    # (n, 9): rpm, fins, tunnels
+        depth, rpm, lock = depth.tolist(), actual[:, 0].tolist(), lock.tolist()
         fix = self._fix.copy()
         out = []
         for i in range(n):
             truth = None
             if self.ground_truth:
-                truth = {"position": pos[i], "R": R[i].copy(),
+                truth = {"position": pos[i], "R": d.xmat[w.body[i]].reshape(3, 3).copy(),
                          "velocity_world": d.qvel[w.dof_adr[i]:w.dof_adr[i] + 3].copy()}
             out.append(controllers.Observation(
                 t=t, name=w.names[i], index=i, role=self.roles[i], position=fix[i],
-                depth=float(depth[i]), quaternion=quat[i], rpy_ned=rpy[i],
+                depth=depth[i], quaternion=quat[i], rpy_ned=rpy[i],
                 angular_velocity=gyro[i], acceleration=accel[i], velocity_water=vel_water[i],
                 velocity_ground=vel_ground[i] if lock[i] else None,
-                actuators={"rpm": float(rpm[i]), "fins": fins[i], "tunnels": tunnels[i]},
+                actuators={"rpm": rpm[i], "fins": actual[i, 1:5], "tunnels": actual[i, 5:9]},
                 offset=self.offsets[i],
                 reference=self._reference(t) if i == self.leader_vehicle else None,
-                truth=truth))
+                truth=truth, rotation=R[i]))
         return out
 
     # ------------------------------------------------------------------ loop
@@ -267,12 +290,12 @@ class Simulation:
         inboxes = self.channel.deliver(t, nodes)
         self._log["links"][self._k - 1] = self.channel.links()
         self._broadcast(t, obs, nodes)
-        for i, (ctl, o) in enumerate(zip(self.controllers, obs, strict=True)):
-            self._apply(i, ctl(o, inboxes[i]), o)
-        self._record_commands()
+        self._apply([ctl(o, inboxes[i]) for i, (ctl, o) in enumerate(zip(self.controllers, obs,
+                                                                          strict=True))], obs)
+        self._record_commands(self._k - 1)
         if self.disturbances:
             self._apply_disturbances(t)
-        hydro.set_currents(m, d, self._cur, self._current_rate(t, pos))
+        hydro.set_currents(m, d, self._cur, self._current_rate(t, pos), self._current_rows)
         mujoco.mj_getState(m, d, self._saved_state, self._state_spec)
         self._physics(self.steps_per_control)
         self._period += 1
@@ -318,7 +341,7 @@ class Simulation:
     def _nonfinite(self) -> np.ndarray:
         """Per vehicle: is any of its position or velocity NaN or infinite?"""
         d = self.data
-        if np.isfinite(d.qvel).all() and np.isfinite(d.qpos).all():     # the usual case
+        if math.isfinite(d.qvel.sum() + d.qpos.sum()):      # the usual case: one check
             return np.zeros(self.n, bool)
         return ~(np.all(np.isfinite(d.qvel[self._lin_dofs]), axis=1)
                  & np.all(np.isfinite(d.qpos[self._qpos_rows]), axis=1))
@@ -372,33 +395,40 @@ class Simulation:
                                                     "velocity": ref["velocity"],
                                                     "yaw": ref["yaw"], "time": t})
 
-    def _apply(self, i, cmd, obs):
-        d, idx = self.data, self.ctrl_index[i]
-        if cmd.wrench is not None:
-            if self.allocator is None or self.w.ctrl["tunnel_lateral_fore"][i] < 0:
-                raise MjauvError(f"vehicle {self.w.names[i]}: a body wrench needs the "
-                                 "remus100_hover model")
-            a = self.allocator.allocate(cmd.wrench, surge=float(obs.velocity_water[0]))
-            cmd.rpm, cmd.tunnels = a.rpm, a.tunnels
-        if cmd.rpm is not None:
-            d.ctrl[idx[0]] = cmd.rpm
-        fins = cmd.fins
-        if fins is None and (cmd.rudder is not None or cmd.stern_plane is not None):
-            old = d.ctrl[idx[1:5]]
-            dr = old[0] if cmd.rudder is None else cmd.rudder
-            ds = old[2] if cmd.stern_plane is None else cmd.stern_plane
-            fins = (dr, dr, ds, ds)
-        if fins is not None:
-            d.ctrl[idx[1:5]] = fins
-        if cmd.tunnels is not None:
-            if idx[5] < 0:
-                raise MjauvError(f"vehicle {self.w.names[i]} ({self.scenario.vehicles[i].model})"
-                                 " has no tunnel thrusters")
-            d.ctrl[idx[5:9]] = cmd.tunnels
-        for key, value in cmd.log.items():
-            if key not in self._signals:
-                self._signals[key] = np.full((len(self._log["t"]), self.n), np.nan)
-            self._signals[key][self._k - 1, i] = value   # the row of this period
+    def _apply(self, commands, obs):
+        """Every vehicle's Command into ``ctrl``, one write for the fleet; None keeps the
+        previous value.  Columns in the order of COMMANDS."""
+        d, k = self.data, self._k - 1
+        ctrl = d.ctrl[self._ctrl_rows].tolist()   # (n, 9); columns a hull lacks are masked
+        for i, cmd in enumerate(commands):
+            row = ctrl[i]
+            if cmd.wrench is not None:
+                if self.allocator is None or self.ctrl_index[i, 5] < 0:
+                    raise MjauvError(f"vehicle {self.w.names[i]}: a body wrench needs the "
+                                     "remus100_hover model")
+                a = self.allocator.allocate(cmd.wrench, surge=float(obs[i].velocity_water[0]))
+                cmd.rpm, cmd.tunnels = a.rpm, a.tunnels
+            if cmd.rpm is not None:
+                row[0] = cmd.rpm
+            if cmd.fins is not None:
+                row[1:5] = _four(self.w.names[i], "fins", cmd.fins)
+            else:
+                if cmd.rudder is not None:
+                    row[1] = row[2] = cmd.rudder
+                if cmd.stern_plane is not None:
+                    row[3] = row[4] = cmd.stern_plane
+            if cmd.tunnels is not None:
+                if self.ctrl_index[i, 5] < 0:
+                    raise MjauvError(f"vehicle {self.w.names[i]} "
+                                     f"({self.scenario.vehicles[i].model}) has no tunnel "
+                                     "thrusters")
+                row[5:9] = _four(self.w.names[i], "tunnels", cmd.tunnels)
+            for key, value in cmd.log.items():
+                if key not in self._signals:
+                    self._signals[key] = np.full((len(self._log["t"]), self.n), np.nan)
+                self._signals[key][k, i] = value   # the row of this period
+        present = self._ctrl_present
+        d.ctrl[self.ctrl_index[present]] = np.array(ctrl, float)[present]
 
     def _contacts_check(self):
         """Hull-hull and hull-seabed contacts, reported once per new pair as events."""
@@ -439,8 +469,7 @@ class Simulation:
             self._field.append((t, *self.current.arrows(t, np.stack([lo, hi], axis=1), 100)))
         log["velocity"][k] = d.qvel[self._lin_dofs]
         log["actual"][k] = d.plugin_state[self._actuator_state]
-        ci = self.ctrl_index                      # overwritten once this period's commands apply
-        log["commands"][k] = np.where(ci >= 0, d.ctrl[np.maximum(ci, 0)], 0.0)
+        self._record_commands(k)                  # overwritten once this period's commands apply
         ref = self._reference(t)
         log["reference"][k] = ref["position"] if ref is not None else np.nan
         lp, yaw = self._leader_state(t)
@@ -448,9 +477,9 @@ class Simulation:
         log["path_yaw"][k] = yaw if yaw is not None else 0.0
         self._k = k + 1
 
-    def _record_commands(self):
-        ci, k = self.ctrl_index, self._k - 1
-        self._log["commands"][k] = np.where(ci >= 0, self.data.ctrl[np.maximum(ci, 0)], 0.0)
+    def _record_commands(self, k):
+        """Row k of the commands: each vehicle's actuator controls, 0 where it has none."""
+        self._log["commands"][k] = np.where(self._ctrl_present, self.data.ctrl[self._ctrl_rows], 0.0)
 
     def run(self, progress=None) -> Result:
         """Run to the end; ``progress(t, duration)`` is called every control period."""
@@ -622,6 +651,14 @@ def run(scenario, seed=None, duration=None, progress=None) -> Result:
         scenario = dataclasses.replace(
             scenario, simulation=dataclasses.replace(scenario.simulation, duration=duration))
     return Simulation(scenario, seed=seed).run(progress)
+
+
+def _four(vehicle, key, values) -> list:
+    """Four actuator values (fins or tunnels) as floats, or a one-line error."""
+    out = [float(x) for x in np.ravel(values)]
+    if len(out) != 4:
+        raise MjauvError(f"vehicle {vehicle}: Command.{key} must have 4 values, got {len(out)}")
+    return out
 
 
 def _rotate_yaw(q, angle):

@@ -56,12 +56,18 @@ def test_pch_edges_must_name_vehicles():
         Simulation(sc)
 
 
-@pytest.mark.parametrize("name", controllers.available())
+def _numeric_gain(cls):
+    return next((k for k, v in cls.default_gains.items()
+                 if isinstance(v, (int, float)) and not isinstance(v, bool)), None)
+
+
+# every law with a numeric gain (test modules collected earlier may add gainless ones)
+@pytest.mark.parametrize("name", [n for n in controllers.available()
+                                  if _numeric_gain(controllers.get(n)) is not None])
 def test_a_gain_of_the_wrong_kind_is_one_line(name):
     """Every law: a number given as text (or the like) is a one-line error, not a crash."""
     cls = controllers.get(name)
-    key = next(k for k, v in cls.default_gains.items()
-               if isinstance(v, (int, float)) and not isinstance(v, bool))
+    key = _numeric_gain(cls)
     model = cls.models[0] if cls.models else "remus100"
     sc = scenario_from_dict({
         "simulation": {"duration": 1.0},

@@ -10,6 +10,7 @@ read MuJoCo state; one that declares ``ground_truth = True`` gets ``observation.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,6 +30,8 @@ class Observation:
     bottom-track, body FLU, m/s; bottom-track is None out of bottom-lock range),
     ``actuators`` (actual rpm, fin angles, tunnel thrusts).  ``reference``: for the leader
     vehicle, the leader reference at t (dict with position, velocity, yaw).
+    ``rotation``: the attitude of ``quaternion`` as a matrix (body FLU -> world ENU), so a
+    law need not convert it again.
     """
     t: float
     name: str
@@ -46,13 +49,17 @@ class Observation:
     offset: np.ndarray
     reference: dict | None = None
     truth: dict | None = None
+    rotation: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.rotation is None:
+            self.rotation = _quat_to_mat(self.quaternion)
 
     def depth_at_cb(self) -> float:
         """Depth of the centre of buoyancy (m, positive down): the depth sensor sits above
         and ahead of it, so depth_cb = depth_sensor + (R r_sensor)_z."""
-        from mjauv.vehicles import SENSOR_SITES
-        return self.depth + float(_quat_to_mat(self.quaternion)[2]
-                                  @ np.asarray(SENSOR_SITES["depth"], float))
+        R, (x, y, z) = self.rotation, _depth_sensor()
+        return self.depth + float(R[2, 0] * x + R[2, 1] * y + R[2, 2] * z)
 
 
 @dataclass
@@ -97,8 +104,8 @@ class Controller:
 
     def broadcast(self, kind: str, obs: Observation) -> dict:
         """Payload of a message of type ``kind``: by default the vehicle's own state."""
-        R = _quat_to_mat(obs.quaternion)
-        return {"position": obs.position.copy(), "yaw": float(np.arctan2(R[1, 0], R[0, 0])),
+        R = obs.rotation
+        return {"position": obs.position.copy(), "yaw": math.atan2(R[1, 0], R[0, 0]),
                 "velocity": R @ obs.velocity_ground if obs.velocity_ground is not None
                 else R @ obs.velocity_water, "time": obs.t}
 
@@ -122,6 +129,18 @@ def _gain_kind(value):
 def _quat_to_mat(q):
     from mjauv.frames import quat_to_mat
     return quat_to_mat(q)
+
+
+_DEPTH_SENSOR = None
+
+
+def _depth_sensor():
+    """The depth sensor's position in the body (FLU, m), as floats."""
+    global _DEPTH_SENSOR
+    if _DEPTH_SENSOR is None:
+        from mjauv.vehicles import SENSOR_SITES
+        _DEPTH_SENSOR = tuple(float(x) for x in SENSOR_SITES["depth"])
+    return _DEPTH_SENSOR
 
 
 _REGISTRY: dict[str, type] = {}

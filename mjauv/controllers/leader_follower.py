@@ -45,13 +45,13 @@ class LeaderFollowerLOS(Controller):
         self.speed_integral = 0.0
         self.cross_integral = 0.0
         self.turn_rate = 0.0     # estimated leader course rate (rad/s)
+        self.offset = _floats(vehicle.offset)   # formation offset, path frame (m)
 
     def _target(self, obs: Observation, inbox):
         """Slot position, its velocity and the path yaw (ENU) for this vehicle, or None."""
         if obs.reference is not None:                           # the leader itself
             ref = obs.reference
-            return (tuple(float(x) for x in ref["position"]),
-                    tuple(float(x) for x in ref["velocity"]), float(ref["yaw"]))
+            return (_floats(ref["position"]), _floats(ref["velocity"]), float(ref["yaw"]))
         for msg in inbox:                                      # in arrival order
             if (msg.kind == "state" and msg.sender == self.vehicle.leader_index
                     and (self.leader is None or msg.send_time > self.leader["time"])):
@@ -61,8 +61,8 @@ class LeaderFollowerLOS(Controller):
             return None
         # dead reckoning from the message's send time to now, at constant speed and turn rate
         age = obs.t - self.leader["time"]
-        vx, vy, vz = (float(x) for x in self.leader["velocity"])
-        px, py, pz = (float(x) for x in self.leader["position"])
+        vx, vy, vz = _floats(self.leader["velocity"])
+        px, py, pz = _floats(self.leader["position"])
         # the formation frame turns with the leader's course, not its heading: in a cross
         # current the hull crabs, and a slot rotated by the heading would be off by the drift
         course = math.atan2(vy, vx) if math.hypot(vx, vy) > 0.2 else float(self.leader["yaw"])
@@ -75,7 +75,7 @@ class LeaderFollowerLOS(Controller):
             px, py = px + vx * age, py + vy * age
         pz += vz * age
         c, s = math.cos(yaw), math.sin(yaw)
-        dx, dy, dz = (float(x) for x in obs.offset)
+        dx, dy, dz = self.offset
         ox, oy = c * dx - s * dy, s * dx + c * dy               # offset in the world
         slot = (px + ox, py + oy, pz + dz)
         v_slot = (speed * c - omega * oy, speed * s + omega * ox, vz)
@@ -96,7 +96,7 @@ class LeaderFollowerLOS(Controller):
 
     def __call__(self, obs: Observation, inbox) -> Command:
         g = self.gains
-        roll, pitch, heading = (float(x) for x in obs.rpy_ned)
+        roll, pitch, heading = obs.rpy_ned.tolist()
         w = obs.angular_velocity.tolist()              # FLU: q_frd = -w_y, r_frd = -w_z
         target = self._target(obs, inbox)
         u = float(obs.velocity_water[0])
@@ -107,7 +107,8 @@ class LeaderFollowerLOS(Controller):
             slot, v, path_yaw = target
             speed_ref = math.hypot(v[0], v[1])
             c, s = math.cos(path_yaw), math.sin(path_yaw)
-            ex, ey = float(obs.position[0]) - slot[0], float(obs.position[1]) - slot[1]
+            x, y = obs.position[:2].tolist()
+            ex, ey = x - slot[0], y - slot[1]
             along, cross = -(c * ex + s * ey), -s * ex + c * ey   # along > 0: slot ahead
             if g["ki_cross"] > 0:
                 lim = g["cross_integral_max"] / g["ki_cross"]
@@ -125,3 +126,9 @@ class LeaderFollowerLOS(Controller):
         stern = self.depth_ap(depth_cmd, depth, pitch, -w[1], self.dt)
         return Command(rpm=rpm, rudder=rudder, stern_plane=stern,
                        log={"speed_cmd": speed_cmd, "depth_cmd": depth_cmd})
+
+
+def _floats(v) -> list:
+    """A vector (numpy array or sequence) as a list of Python floats: the law works on
+    scalars, where math is several times faster than numpy."""
+    return v.tolist() if hasattr(v, "tolist") else [float(x) for x in v]
