@@ -54,15 +54,19 @@ class Result:
 
 
 class Simulation:
-    """One scenario in MuJoCo.  ``step_control()`` advances one control period."""
+    """One scenario in MuJoCo.  ``step_control()`` advances one control period.
 
-    def __init__(self, scenario, seed: int | None = None):
+    ``visual=True`` keeps the hulls' visual meshes in ``model`` (for ``mujoco.viewer``);
+    the default leaves them out, which makes the physics step about 15 % cheaper.
+    """
+
+    def __init__(self, scenario, seed: int | None = None, visual: bool = False):
         self.scenario = scenario
         self.seed = scenario.simulation.seed if seed is None else int(seed)
         sim = scenario.simulation
         self.dt = 1.0 / sim.control_rate
         self.steps_per_control = int(round(self.dt / sim.timestep))
-        self.w = world.build(scenario)
+        self.w = world.build(scenario, visual=visual)
         self.model, self.data = self.w.model, self.w.data
         n = self.n = self.w.n
         self.rng = np.random.default_rng(self.seed)

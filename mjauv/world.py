@@ -52,8 +52,13 @@ class World:
         return len(self.names)
 
 
-def build(scenario) -> World:
-    """Compile the scenario's arena and vehicles, place them, set initial states."""
+def build(scenario, visual: bool = False) -> World:
+    """Compile the scenario's arena and vehicles, place them, set initial states.
+
+    ``visual``: keep the hulls' visual meshes (hull, fins, propeller) for a viewer.  They
+    take no part in the physics, yet MuJoCo places and broad-phases every geom at every
+    RK4 stage: without them a 5-hull step is about 15 % cheaper.  Contacts use the hull
+    capsule either way."""
     spec = mujoco.MjSpec()
     spec.modelname = scenario.name
     sim = scenario.simulation
@@ -80,6 +85,11 @@ def build(scenario) -> World:
                 v.model, v.coefficients, v.fin_model, overrides=_vehicle_overrides(v),
                 mass_scale=v.mass_scale))
             child.meshdir = meshdir
+            if not visual:
+                for g in [g for g in child.geoms if g.classname.name == "visual"]:
+                    child.delete(g)
+                for mesh in list(child.meshes):      # nothing else uses them
+                    child.delete(mesh)
             R = frames.quat_to_mat(_quat_zyx(v.yaw, v.pitch, v.roll))
             frame = spec.worldbody.add_frame(pos=list(v.position),
                                              quat=list(frames.mat_to_quat(R)))

@@ -111,6 +111,17 @@ FORMATION = {
 }
 
 
+def test_visual_meshes_are_left_out_unless_asked_and_change_nothing():
+    sc = scenario_from_dict({**FORMATION, "simulation": {**FORMATION["simulation"],
+                                                          "duration": 5.0}})
+    plain, visual = Simulation(sc), Simulation(sc, visual=True)
+    mesh = int(mujoco.mjtGeom.mjGEOM_MESH)
+    assert plain.model.nmesh == 0 and mesh not in plain.model.geom_type
+    assert visual.model.nmesh > 0 and mesh in visual.model.geom_type
+    a, b = plain.run(), visual.run()
+    np.testing.assert_array_equal(a.series["position"], b.series["position"])
+
+
 def test_same_seed_gives_identical_summaries_and_series():
     sc = scenario_from_dict(FORMATION)
     a, b = run(sc), run(sc)
