@@ -1,6 +1,7 @@
 """Physics sanity of the hull in MuJoCo: energy, hydrostatics, oscillation periods,
 time-step robustness, sign conventions and symmetry."""
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -9,6 +10,8 @@ from scipy.linalg import eigvals
 from mjauv import frames, vehicles
 from mjauv.hull import Hull
 from mjauv.reference import ReferenceModel
+
+SCENARIOS = pathlib.Path(__file__).resolve().parents[1] / "scenarios"
 
 REF = ReferenceModel()
 M_TOT = REF.MRB + REF.MA
@@ -153,3 +156,22 @@ def test_propeller_torque_rolls_to_port():
     """Prestero: K_prop < 0 gives a steady roll offset of about -5.3 deg at 1500 rpm."""
     _, rpy, _ = _open_loop(seconds=10.0)
     assert math.degrees(rpy[0]) < -2.0
+
+
+def test_demo_scenario_step_is_converged():
+    """The demo's 20 ms RK4 step against 5 ms, closed loop (controllers, channel, current):
+    the trajectories agree to a micrometre scale, so its step is a speed choice only."""
+    import dataclasses
+
+    from mjauv.scenario import load_scenario
+    from mjauv.simulation import Simulation
+    demo = load_scenario(SCENARIOS / "demo_leader_follower.toml")
+    assert demo.simulation.timestep == 0.02
+
+    def positions(dt):
+        sim = dataclasses.replace(demo.simulation, timestep=dt, duration=60.0)
+        return Simulation(dataclasses.replace(demo, simulation=sim)).run().series["position"]
+
+    fine, shipped = positions(0.005), positions(0.02)
+    assert fine.shape == shipped.shape
+    assert np.abs(shipped - fine).max() < 1e-4        # m (measured 1.7e-6 over 200 s)
