@@ -8,6 +8,7 @@ from __future__ import annotations
 from contextlib import contextmanager
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 
 from mjauv._atomic import atomic_path
@@ -38,6 +39,19 @@ def send_trajectory(rec: rr.RecordingStream, entity: str, t, positions_enu) -> N
     rec.send_columns(entity, indexes=[rr.TimeColumn("time", duration=np.asarray(t, float))],
                      columns=rr.Points3D.columns(positions=pos))
     rec.log(entity + "/path", rr.LineStrips3D([pos]), static=True)
+
+
+def _segments(starts, ends) -> pa.Array:
+    """Line segments start -> end ((N, 3) each) as rerun's LineStrip3D arrow array, built
+    by numpy: rerun's own conversion of an (N, 2, 3) array loops over the strips in
+    Python, which for the links of 100 hulls (400 000 segments) took longer than the run's
+    whole recording otherwise."""
+    from rerun.components import LineStrip3DBatch
+    kind = LineStrip3DBatch._ARROW_DATATYPE          # list<fixed_size_list<float32>[3]>
+    points = np.stack([starts, ends], axis=1).astype(np.float32).reshape(-1)
+    values = pa.FixedSizeListArray.from_arrays(pa.array(points), type=kind.value_type)
+    offsets = pa.array(np.arange(0, 2 * len(starts) + 1, 2, dtype=np.int32))
+    return pa.ListArray.from_arrays(offsets, values, type=kind)
 
 
 def write_maneuver(result, path: str) -> None:
@@ -105,10 +119,9 @@ def write_run(result, scenario, path: str) -> None:
         n = len(names)
         k, a, b = np.nonzero(s["links"][:, :n, :n])
         if len(k):
-            strips = np.stack([pos[k, a], pos[k, b]], axis=1)          # (links, 2, 3)
             lengths = np.bincount(k, minlength=len(t)).tolist()
-            rec.send_columns("world/links", indexes=times,
-                             columns=rr.LineStrips3D.columns(strips=strips).partition(lengths))
+            rec.send_columns("world/links", indexes=times, columns=rr.LineStrips3D.columns(
+                strips=_segments(pos[k, a], pos[k, b])).partition(lengths))
         rec.send_columns("world/current", indexes=times, columns=rr.Arrows3D.columns(
             origins=pos.reshape(-1, 3), vectors=(s["current"] * 10.0).reshape(-1, 3)
         ).partition([len(names)] * len(t)))

@@ -109,6 +109,41 @@ def test_demo_recording_has_the_entities(demo_chunks):
     assert rows["/world/seabed"] == 1
 
 
+def _columns(reader, entity, column):
+    """(times in s, values) of one recorded column, in time order."""
+    times, values = [], []
+    for chunk in reader.stream().to_chunks():
+        if chunk.entity_path == entity:
+            rb = chunk.to_record_batch()
+            times += [t.total_seconds() for t in rb.column("time").to_pylist()]
+            values += rb.column(column).to_pylist()
+    order = np.argsort(times, kind="stable")
+    return np.asarray(times)[order], [values[k] for k in order]
+
+
+def test_demo_recording_links_join_sender_and_receiver(demo_chunks):
+    """Each link segment of a period runs between two hulls' recorded positions."""
+    reader, _ = demo_chunks
+    t, strips = _columns(reader, "/world/links", "LineStrips3D:strips")
+    hulls = {}
+    for name in ("leader", "port", "starboard"):
+        th, tr = _columns(reader, f"/world/{name}", "Transform3D:translation")
+        np.testing.assert_array_equal(th, t)
+        hulls[name] = np.array([row[0] for row in tr])          # (K, 3)
+    positions = np.stack(list(hulls.values()), axis=1)         # (K, 3 hulls, 3)
+    segments = 0
+    for k, row in enumerate(strips):
+        for strip in row or []:
+            assert len(strip) == 2
+            ends = [int(np.argmin(np.linalg.norm(positions[k] - np.array(p), axis=1)))
+                    for p in strip]
+            for p, i in zip(strip, ends, strict=True):
+                np.testing.assert_allclose(p, positions[k, i], atol=1e-4)   # float32
+            assert ends[0] != ends[1]
+            segments += 1
+    assert segments > 100       # a 1 Hz broadcast to two hulls, 20 % lost, over 200 s
+
+
 def test_demo_recording_has_a_blueprint(demo_chunks):
     reader, _ = demo_chunks
     assert len(reader.recordings()) == 1
