@@ -27,6 +27,7 @@ from mjauv.scenario import virtual_leader_name
 
 DVL_BOTTOM_LOCK = 30.0   # m of altitude below which the DVL has bottom-track (REMUS 100 class)
 COMMANDS = ("propeller",) + vehicles.FINS + vehicles.TUNNELS
+_NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 
 @dataclass
@@ -334,12 +335,20 @@ class Simulation:
         self._log["disturbance"][self._k - 1] = xfrc
 
     def _physics(self, nstep):
-        """``nstep`` physics steps in MuJoCo's C loop; its warnings become events."""
+        """``nstep`` physics steps in MuJoCo's C loop; its warnings become events.
+
+        The sensors are read once per control period, after ``mj_forward``, so the steps
+        skip them (mjDSBL_SENSOR; the accelerometer alone makes every step run
+        mj_rnePostConstraint): about 5 % of a 5-hull step."""
+        m = self.model
         previous = mujoco.get_mju_user_warning()
         mujoco.set_mju_user_warning(self._warning)
+        flags = m.opt.disableflags
+        m.opt.disableflags = flags | _NO_SENSORS
         try:
-            mujoco.mj_step(self.model, self.data, nstep=nstep)
+            mujoco.mj_step(m, self.data, nstep=nstep)
         finally:
+            m.opt.disableflags = flags
             mujoco.set_mju_user_warning(previous)
 
     def _nonfinite(self) -> np.ndarray:

@@ -42,6 +42,7 @@ class LeaderFollowerLOS(Controller):
         self.dt = 1.0 / scenario.simulation.control_rate
         self.depth_ap, self.heading_ap = DepthAutopilot(), HeadingAutopilot()
         self.leader = None       # latest leader message payload
+        self._leader_state = ()  # its position and velocity as six floats (ENU, m, m/s)
         self.speed_integral = 0.0
         self.cross_integral = 0.0
         self.turn_rate = 0.0     # estimated leader course rate (rad/s)
@@ -57,12 +58,13 @@ class LeaderFollowerLOS(Controller):
                     and (self.leader is None or msg.send_time > self.leader["time"])):
                 self._update_turn_rate(msg.payload)
                 self.leader = msg.payload
+                self._leader_state = (*_floats(msg.payload["position"]),
+                                      *_floats(msg.payload["velocity"]))
         if self.leader is None or obs.t - self.leader["time"] > self.gains["leader_timeout"]:
             return None
         # dead reckoning from the message's send time to now, at constant speed and turn rate
         age = obs.t - self.leader["time"]
-        vx, vy, vz = _floats(self.leader["velocity"])
-        px, py, pz = _floats(self.leader["position"])
+        px, py, pz, vx, vy, vz = self._leader_state
         # the formation frame turns with the leader's course, not its heading: in a cross
         # current the hull crabs, and a slot rotated by the heading would be off by the drift
         course = math.atan2(vy, vx) if math.hypot(vx, vy) > 0.2 else float(self.leader["yaw"])
