@@ -1,11 +1,16 @@
 """Real-time factor of the demo scenario with 5, 20 and 100 vehicles.
 
-Usage: python benchmarks/scenario.py [--json] [--quick]
+Usage: python benchmarks/scenario.py [--json] [--quick] [--repeat N]
 
 The bundled demo (scenarios/demo_leader_follower.toml: leader-follower LOS formation on
-remus100 hulls, cross current, lossy delayed acoustic link) is widened to N vehicles: the
-leader plus N-1 followers in rows of four slots, 12 m apart, behind it.  Each case runs
-100 s of simulated time, once without and once with the Rerun recording, and prints:
+remus100 hulls, cross current, lossy delayed acoustic link; RK4 at 20 ms, 10 Hz control) is
+widened to N vehicles: the leader plus N-1 followers in rows of four slots, 12 m apart,
+behind it.  Each case runs 100 s of simulated time, without and with the Rerun recording,
+``--repeat`` times (default 5); the fastest repeat counts, as with ``timeit``: the same
+5-vehicle run took 0.30-0.58 s within one minute on this machine (no steal time shown:
+the host varies the vCPU's speed), and the minimum is the least disturbed.  The median
+is printed beside it.
+It prints:
 
 * ``rtf``: simulated seconds per wall second without recording (model build excluded);
 * ``rtf_recorded``: the same including writing the .rrd, and ``recording_cost`` the
@@ -13,15 +18,15 @@ leader plus N-1 followers in rows of four slots, 12 m apart, behind it.  Each ca
 * ``us_per_vehicle_second``: wall microseconds per vehicle per simulated second, which
   should stay roughly flat as N grows (no quadratic neighbour search or channel).
 
-The 5-vehicle case runs a second time with ``integrator = "Euler"`` (the demo ships RK4,
-as DESIGN.md asks): physics is then about a quarter of the cost, so the ratio shows how
-much of the wall time is MuJoCo and how much the Python control loop.
+Two more 5-vehicle rows show where the time goes: the demo at a 10 ms RK4 step (twice
+the physics), and with MuJoCo's semi-implicit Euler (a quarter of the physics per step).
 
 A measurement, not a test: targets are reported as met or not; exit code 0.
 """
 import argparse
 import json
 import os
+import statistics
 import tempfile
 import time
 import tomllib
@@ -33,14 +38,18 @@ from mjauv.simulation import Simulation
 
 DEMO = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "scenarios",
                     "demo_leader_follower.toml")
-TARGETS = {"rtf_5_min": 300.0, "recording_cost_max": 0.20}
+# the issue's targets; "cost per vehicle roughly flat up to 100 vehicles" is read as the
+# per-vehicle cost at 100 vehicles within 1.5x of that at 20 (5 carries fixed overheads)
+TARGETS = {"rtf_5_min": 300.0, "recording_cost_max": 0.20, "per_vehicle_100_over_20_max": 1.5}
 
 
-def fleet_scenario(n, duration, integrator=None):
+def fleet_scenario(n, duration, integrator=None, timestep=None):
     with open(DEMO, "rb") as f:
         data = tomllib.load(f)
     if integrator is not None:
         data["simulation"]["integrator"] = integrator
+    if timestep is not None:
+        data["simulation"]["timestep"] = timestep
     leader = dict(data["vehicles"][0])
     vehicles = [leader]
     for k in range(n - 1):
@@ -56,19 +65,22 @@ def fleet_scenario(n, duration, integrator=None):
     return scenario_from_dict(data, path=DEMO)
 
 
-def measure(n, duration, integrator=None):
-    sc = fleet_scenario(n, duration, integrator)
-    sim = Simulation(sc)
-    t0 = time.perf_counter()
-    result = sim.run()
-    run_s = time.perf_counter() - t0
-    with tempfile.TemporaryDirectory() as tmp:
-        t1 = time.perf_counter()
-        write_run(result, sc, os.path.join(tmp, "run.rrd"))
-        rec_s = time.perf_counter() - t1
+def measure(n, duration, repeat, integrator=None, timestep=None):
+    sc = fleet_scenario(n, duration, integrator, timestep)
+    runs, recs = [], []
+    for _ in range(repeat):
+        sim = Simulation(sc)
+        t0 = time.perf_counter()
+        result = sim.run()
+        runs.append(time.perf_counter() - t0)
+        with tempfile.TemporaryDirectory() as tmp:
+            t1 = time.perf_counter()
+            write_run(result, sc, os.path.join(tmp, "run.rrd"))
+            recs.append(time.perf_counter() - t1)
     sim_s = result.summary["duration"]
-    return {"rtf": sim_s / run_s, "rtf_recorded": sim_s / (run_s + rec_s),
-            "recording_cost": rec_s / run_s,
+    run_s, rec_s = min(runs), min(recs)
+    return {"rtf": sim_s / run_s, "rtf_median": sim_s / statistics.median(runs),
+            "rtf_recorded": sim_s / (run_s + rec_s), "recording_cost": rec_s / run_s,
             "us_per_vehicle_second": 1e6 * run_s / (n * sim_s),
             "formation_error_final": result.summary["metrics"].get("formation_error_final")}
 
@@ -76,30 +88,36 @@ def measure(n, duration, integrator=None):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print one JSON object")
-    ap.add_argument("--quick", action="store_true", help="10 s runs (smoke test)")
+    ap.add_argument("--quick", action="store_true", help="10 s runs, once (smoke test)")
+    ap.add_argument("--repeat", type=int, default=5, help="runs per case; the fastest counts")
     args = ap.parse_args()
     duration = 10.0 if args.quick else 100.0
-    cases = {str(n): measure(n, duration) for n in (5, 20, 100)}
-    # the same 5 vehicles with MuJoCo's semi-implicit Euler instead of the demo's RK4
-    # (an opt-in trade: a quarter of the physics cost, first-order accuracy)
-    euler = measure(5, duration, "Euler")
+    repeat = 1 if args.quick else max(1, args.repeat)
+    cases = {str(n): measure(n, duration, repeat) for n in (5, 20, 100)}
+    extra = {"vehicles_5_rk4_10ms": measure(5, duration, repeat, timestep=0.01),
+             "vehicles_5_euler": measure(5, duration, repeat, integrator="Euler")}
+    flat = cases["100"]["us_per_vehicle_second"] / cases["20"]["us_per_vehicle_second"]
     met = {"rtf_5_min": cases["5"]["rtf"] >= TARGETS["rtf_5_min"],
            "recording_cost_max": all(c["recording_cost"] <= TARGETS["recording_cost_max"]
-                                     for c in cases.values())}
-    out = {"duration": duration, "vehicles": cases, "vehicles_5_euler": euler,
-           "targets": TARGETS, "met": met}
+                                     for c in cases.values()),
+           "per_vehicle_100_over_20_max": flat <= TARGETS["per_vehicle_100_over_20_max"]}
+    out = {"duration": duration, "repeat": repeat, "vehicles": cases, **extra,
+           "per_vehicle_100_over_20": flat, "targets": TARGETS, "met": met}
     if args.json:
         print(json.dumps(out))
         return
-    print(f"demo scenario, {duration:g} s simulated")
-    print(f"{'vehicles':>8} {'rtf':>8} {'rtf+rec':>8} {'rec cost':>9} {'us/veh/s':>9}")
-    for n, c in cases.items():
-        print(f"{n:>8} {c['rtf']:8.1f} {c['rtf_recorded']:8.1f} {c['recording_cost']:9.2f} "
-              f"{c['us_per_vehicle_second']:9.0f}")
-    print(f"{'5 Euler':>8} {euler['rtf']:8.1f} {euler['rtf_recorded']:8.1f} "
-          f"{euler['recording_cost']:9.2f} {euler['us_per_vehicle_second']:9.0f}")
+    print(f"demo scenario, {duration:g} s simulated, fastest of {repeat}")
+    print(f"{'vehicles':>14} {'rtf':>8} {'median':>8} {'rtf+rec':>8} {'rec cost':>9} "
+          f"{'us/veh/s':>9}")
+    rows = [(n, c) for n, c in cases.items()]
+    rows += [("5, RK4 10 ms", extra["vehicles_5_rk4_10ms"]),
+             ("5, Euler", extra["vehicles_5_euler"])]
+    for n, c in rows:
+        print(f"{n:>14} {c['rtf']:8.1f} {c['rtf_median']:8.1f} {c['rtf_recorded']:8.1f} "
+              f"{c['recording_cost']:9.2f} {c['us_per_vehicle_second']:9.0f}")
+    print(f"per-vehicle cost, 100 over 20 vehicles: {flat:.2f}")
     for k, v in met.items():
-        print(f"target {k} = {TARGETS[k]}: {'met' if v else 'NOT met'} (RK4, as shipped)")
+        print(f"target {k} = {TARGETS[k]}: {'met' if v else 'NOT met'} (the demo as shipped)")
 
 
 if __name__ == "__main__":
