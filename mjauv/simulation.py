@@ -250,7 +250,7 @@ class Simulation:
         # R_ned = [[R10, -R11, -R12], [R00, -R01, -R02], [-R20, R21, R22]]
         rpy = np.empty((n, 3))
         rpy[:, 0] = np.arctan2(R[:, 2, 1], R[:, 2, 2])
-        rpy[:, 1] = np.arcsin(np.clip(R[:, 2, 0], -1.0, 1.0))
+        rpy[:, 1] = np.arcsin(np.minimum(np.maximum(R[:, 2, 0], -1.0), 1.0))   # (np.clip: 3x slower)
         rpy[:, 2] = np.arctan2(R[:, 0, 0], R[:, 1, 0])
         if noisy["heading_std"]:                # a compass error: the attitude turned about z
             quat = _rotate_yaw(quat, heading_error)
@@ -297,7 +297,6 @@ class Simulation:
         self._broadcast(t, obs, nodes)
         self._apply([ctl(o, inboxes[i]) for i, (ctl, o) in enumerate(zip(self.controllers, obs,
                                                                           strict=True))], obs)
-        self._record_commands(self._k - 1)
         if self.disturbances:
             self._apply_disturbances(t)
         hydro.set_currents(m, d, self._cur, self._current_rate(t, pos), self._current_rows)
@@ -305,7 +304,7 @@ class Simulation:
         self._physics(self.steps_per_control)
         self._period += 1
         self.time = self._period * self.dt      # a count, not a running sum: no drift
-        if self._nonfinite().any():
+        if not math.isfinite(d.qvel.sum() + d.qpos.sum()):     # one check, the usual case
             self._diagnose_divergence()
             return False
         self._contacts_check()
@@ -440,8 +439,9 @@ class Simulation:
                 if key not in self._signals:
                     self._signals[key] = np.full((len(self._log["t"]), self.n), np.nan)
                 self._signals[key][k, i] = value   # the row of this period
-        present = self._ctrl_present
-        d.ctrl[self.ctrl_index[present]] = np.array(ctrl, float)[present]
+        present, ctrl = self._ctrl_present, np.array(ctrl, float)
+        d.ctrl[self.ctrl_index[present]] = ctrl[present]
+        self._log["commands"][k] = np.where(present, ctrl, 0.0)   # this period's row
 
     def _contacts_check(self):
         """Hull-hull and hull-seabed contacts, reported once per new pair as events."""
