@@ -388,25 +388,26 @@ def main(argv=None) -> int:
     _maneuver_parser(sub)
     args = parser.parse_args(argv)
     try:
-        if args.command == "run":
-            return _run_scenario(args)
-        if args.command == "validate":
-            return _validate(args)
-        if args.command == "list":
-            return _list(args)
-        if args.command == "plot":
-            return _plot(args)
-        if args.command == "maneuver":
-            return _run_maneuver(args)
-        if args.command == "synthesize":
-            return _synthesize(args)
+        code = _dispatch(args)
+        sys.stdout.flush()                  # inside the try: a closed pipe is caught here
+        return code
     except MjauvError as e:
         sys.stderr.write(f"mjauv: error: {e}\n")
         return 2
     except FloatingPointError as e:
         sys.stderr.write(f"mjauv: {e}\n")
         return 1
-    return 2
+    except BrokenPipeError:
+        # the reader went away (``mjauv ... --json | head``): stop quietly, as Python's
+        # docs advise, pointing stdout at devnull so the exit's own flush cannot fail
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
+
+
+def _dispatch(args) -> int:
+    commands = {"run": _run_scenario, "validate": _validate, "list": _list, "plot": _plot,
+                "maneuver": _run_maneuver, "synthesize": _synthesize}
+    return commands[args.command](args) if args.command in commands else 2
 
 
 if __name__ == "__main__":

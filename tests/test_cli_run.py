@@ -330,3 +330,14 @@ def test_expectation_values_in_summary_are_the_metrics(failing_run):
         s["metrics"]["formation_error_final"]
     assert s["metrics"]["settling_time"] is None or s["metrics"]["settling_time"] >= 0  # JSON null
     assert np.isfinite(s["metrics"]["formation_error_final"])
+
+
+def test_a_reader_that_goes_away_gets_no_traceback(tmp_path):
+    """`mjauv list | head -1`: the pipe closes before mjauv writes; it stops quietly."""
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    p = subprocess.Popen([sys.executable, "-m", "mjauv.cli", "list"], cwd=tmp_path, env=env,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()                     # before the child has imported anything
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=60) == 1
+    assert "Traceback" not in err and "Exception ignored" not in err, err
