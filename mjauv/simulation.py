@@ -198,7 +198,7 @@ class Simulation:
 
         All vehicles at once with numpy; only the Observation objects are per vehicle.
         """
-        m, d, w, t, n, rng = self.model, self.data, self.w, self.time, self.n, self.rng
+        d, w, t, n, rng = self.data, self.w, self.time, self.n, self.rng
         std, period, noisy = self._noise_std, self._noise_period, self._noisy
 
         def noise(key, shape):
@@ -250,7 +250,8 @@ class Simulation:
         # R_ned = [[R10, -R11, -R12], [R00, -R01, -R02], [-R20, R21, R22]]
         rpy = np.empty((n, 3))
         rpy[:, 0] = np.arctan2(R[:, 2, 1], R[:, 2, 2])
-        rpy[:, 1] = np.arcsin(np.minimum(np.maximum(R[:, 2, 0], -1.0), 1.0))   # (np.clip: 3x slower)
+        # clipped by minimum/maximum: np.clip is three times slower on five values
+        rpy[:, 1] = np.arcsin(np.minimum(np.maximum(R[:, 2, 0], -1.0), 1.0))
         rpy[:, 2] = np.arctan2(R[:, 0, 0], R[:, 1, 0])
         if noisy["heading_std"]:                # a compass error: the attitude turned about z
             quat = _rotate_yaw(quat, heading_error)
@@ -492,7 +493,8 @@ class Simulation:
 
     def _record_commands(self, k):
         """Row k of the commands: each vehicle's actuator controls, 0 where it has none."""
-        self._log["commands"][k] = np.where(self._ctrl_present, self.data.ctrl[self._ctrl_rows], 0.0)
+        ctrl = self.data.ctrl[self._ctrl_rows]
+        self._log["commands"][k] = np.where(self._ctrl_present, ctrl, 0.0)
 
     def run(self, progress=None) -> Result:
         """Run to the end; ``progress(t, duration)`` is called every control period."""

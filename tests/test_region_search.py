@@ -20,7 +20,6 @@ from mjauv.errors import MjauvError
 from mjauv.scenario import load_scenario
 from mjauv.simulation import Simulation, run
 
-
 SEEDS = (21, 0, 2)
 LANE = 20.0                     # m, lane spacing of both scenarios
 
