@@ -1,6 +1,30 @@
-"""mjauv: a MuJoCo testbed for multi-AUV formation control on real torpedo hulls."""
+"""mjauv: a MuJoCo testbed for multi-AUV formation control on real torpedo hulls.
+
+The Python API in one place::
+
+    import mjauv
+    result = mjauv.run("scenarios/demo_leader_follower.toml")   # -> mjauv.Result
+    sim = mjauv.Simulation(mjauv.load_scenario("my.toml"))        # step_control(), ...
+
+(imported on first use, so ``import mjauv`` and the CLI stay quick to start).
+"""
 from mjauv import _plugin
 
 _plugin.load()
 
 __version__ = "0.1.0"
+__all__ = ["Result", "Simulation", "load_scenario", "run", "scenario_from_dict"]
+
+_LAZY = {"run": "simulation", "Simulation": "simulation", "Result": "simulation",
+         "load_scenario": "scenario", "scenario_from_dict": "scenario"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+        return getattr(importlib.import_module(f"mjauv.{_LAZY[name]}"), name)
+    raise AttributeError(f"module 'mjauv' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted([*globals(), *__all__])

@@ -459,3 +459,19 @@ def test_divergence_is_reported(tmp_path, monkeypatch):
     r = run(_diverging_scenario())
     assert r.diverged and not r.passed
     assert r.summary["diverged"]["vehicles"] == "bad"
+
+
+def test_the_package_level_api():
+    """The issue's Python API: mjauv.run(scenario) -> Result, and mjauv.Simulation."""
+    import pathlib
+
+    import mjauv
+    from mjauv import simulation
+    demo = pathlib.Path(__file__).resolve().parents[1] / "scenarios" / "demo_leader_follower.toml"
+    r = mjauv.run(demo, duration=2.0)
+    assert isinstance(r, mjauv.Result) and r.summary["duration"] == pytest.approx(2.0)
+    assert mjauv.Simulation is simulation.Simulation
+    sim = mjauv.Simulation(mjauv.load_scenario(demo))
+    assert sim.step_control() and sim.time == pytest.approx(0.1)
+    with pytest.raises(AttributeError):
+        mjauv.no_such_thing  # noqa: B018
