@@ -138,6 +138,8 @@ class ControllerConfig:
     gains: dict = field(default_factory=dict)
     overrides: dict = field(default_factory=dict)   # vehicle name -> gains dict
     ground_truth: bool = False          # the controller reads true state
+    module: str | None = None           # one's own controllers: a .py file (absolute) or
+                                        # a dotted module name, imported at load
 
 
 @dataclass(frozen=True)
@@ -440,7 +442,7 @@ def _build(data, shown: str, stored: str, stem: str) -> Scenario:
     leader = _leader(ctx, data, vehicles, environment, simulation)
     communication = _communication(ctx, ctx.section(data, "communication"), vehicles,
                                    leader, simulation)
-    controller = _controller(ctx, ctx.section(data, "controller"), vehicles)
+    controller = _controller(ctx, ctx.section(data, "controller"), vehicles, stored)
     coverage = _coverage(ctx, data["coverage"]) if "coverage" in data else None
     expect = _expect(ctx, ctx.section(data, "expect"), simulation, vehicles, leader)
     if expect.coverage_min is not None and coverage is None:
@@ -977,9 +979,19 @@ def _fault(ctx: _Ctx, value, key: str) -> dict:
     return {"gain": gain, "mode": mode, "fields": tuple(str(f) for f in fields)}
 
 
-def _controller(ctx: _Ctx, t: dict, vehicles: tuple) -> ControllerConfig:
+def _controller(ctx: _Ctx, t: dict, vehicles: tuple, stored: str) -> ControllerConfig:
     p = "controller"
-    ctx.keys(t, p, ("name", "gains", "overrides", "ground_truth"))
+    ctx.keys(t, p, ("name", "module", "gains", "overrides", "ground_truth"))
+    module = ctx.get(t, p, "module", ctx.string, None)
+    if module is not None:
+        from mjauv import controllers
+        base = "." if stored.startswith("<") else os.path.dirname(os.path.abspath(stored))
+        try:
+            controllers.load_module(module, base)
+        except MjauvError as exc:
+            raise ctx.error(f"{p}.module", str(exc)) from None
+        if module.endswith(".py") or "/" in module or os.sep in module:
+            module = os.path.abspath(os.path.join(base, module))
     name = ctx.get(t, p, "name", ctx.string, DEFAULT_CONTROLLER)
     available = _available_controllers()
     if name not in available:
@@ -1013,7 +1025,7 @@ def _controller(ctx: _Ctx, t: dict, vehicles: tuple) -> ControllerConfig:
                                     + _suggest(gain, known))
     ground_truth = ctx.get(t, p, "ground_truth", ctx.boolean, False)
     return ControllerConfig(name=name, gains=gains, overrides=overrides,
-                            ground_truth=ground_truth)
+                            ground_truth=ground_truth, module=module)
 
 
 _EXPECT_KEYS = ("formation_error_final", "settling_time", "settling_band",

@@ -147,9 +147,69 @@ _REGISTRY: dict[str, type] = {}
 
 
 def register(cls):
-    """Class decorator: make a controller available to scenarios by its ``name``."""
+    """Class decorator: make a controller available to scenarios by its ``name``.
+
+    A name belongs to one class: registering another class under a taken name (a user's
+    law named like a built-in one, say) is an error, not a silent replacement."""
+    if not cls.__module__.startswith("mjauv.controllers."):
+        _load_builtin()                       # so a clash with a built-in name shows now
+    old = _REGISTRY.get(cls.name)
+    if old is not None and (old.__module__, old.__qualname__) != (cls.__module__,
+                                                                  cls.__qualname__):
+        raise MjauvError(f"controller name {cls.name!r} is taken by {old.__module__}."
+                         f"{old.__qualname__}; give {cls.__qualname__} another name")
     _REGISTRY[cls.name] = cls
     return cls
+
+
+_LOADED: dict[str, object] = {}      # controller modules imported by load_module, by key
+
+
+def load_module(module: str, base_dir: str = ".") -> None:
+    """Import a module of one's own controllers, so that their ``@register`` runs: a
+    Python file (``.py``, relative to ``base_dir``: a scenario file's folder) or a dotted
+    module name on ``sys.path``.  Each is imported once per process.  Raises MjauvError
+    (one line) when the file is missing or importing it fails."""
+    import importlib
+    import importlib.util
+    import os
+    import sys
+    import traceback
+
+    is_file = module.endswith(".py") or os.sep in module or "/" in module
+    key = os.path.abspath(os.path.join(base_dir, module)) if is_file else module
+    if key in _LOADED:
+        return
+    if is_file and not os.path.isfile(key):
+        raise MjauvError(f"no such file: {key}")
+    _load_builtin()
+    name = "mjauv_user_" + "".join(c if c.isalnum() else "_" for c in key)
+    try:
+        if is_file:
+            spec = importlib.util.spec_from_file_location(name, key)
+            loaded = importlib.util.module_from_spec(spec)
+            sys.modules[name] = loaded        # dataclasses and pickling look modules up
+            spec.loader.exec_module(loaded)
+        else:
+            loaded = importlib.import_module(module)
+    except Exception as e:                    # the user's module failed: say where, once
+        sys.modules.pop(name, None)
+        where = ""
+        if isinstance(e, SyntaxError) and e.lineno:
+            where = f" (line {e.lineno})"
+        else:
+            frames = [f for f in traceback.extract_tb(e.__traceback__)
+                      if not is_file or os.path.abspath(f.filename) == key]
+            if frames:
+                where = f" (line {frames[-1].lineno})"
+        what = str(e).splitlines()[0] if str(e) else ""
+        if isinstance(e, SyntaxError):        # its str() repeats file and line
+            what = e.msg
+        if not isinstance(e, MjauvError):     # ours are sentences already
+            what = f"{type(e).__name__}: {what}"
+        raise MjauvError(f"importing {key if is_file else module} failed: {what}{where}"
+                         ) from None
+    _LOADED[key] = loaded
 
 
 def available() -> list[str]:
