@@ -189,26 +189,32 @@ def _run_scenario(args) -> int:
     from mjauv.scenario import load_scenario
 
     path = args.file or DEMO
-    scenario = load_scenario(path)
-    if args.duration is not None:
-        if not (math.isfinite(args.duration) and args.duration > 0):
-            raise MjauvError(f"--duration must be a number > 0, got {args.duration}")
-        import dataclasses
-        scenario = dataclasses.replace(scenario, simulation=dataclasses.replace(
-            scenario.simulation, duration=args.duration))
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise MjauvError(f"--duration must be a number > 0, got {args.duration}")
+    if args.seed is not None and args.seed < 0:
+        raise MjauvError(f"--seed must be an integer >= 0, got {args.seed}")
+    out = None if args.no_record else (
+        args.out or os.path.splitext(os.path.basename(path))[0] + ".rrd")
+    # every output's folder is checked before the run: none or all of them get written
+    for flag, target in (("--out", out), ("--summary", args.summary),
+                         ("--series", args.series)):
+        _check_output_file(flag, target)
+    if args.plots is not None and os.path.exists(args.plots) and not os.path.isdir(args.plots):
+        raise MjauvError(f"--plots: {args.plots} exists and is not a folder")
+    # the override goes through the loader, whose checks over the run then cover it
+    scenario = load_scenario(path, duration=args.duration)
     sim = _build(path, scenario, args.seed)
     show = not args.quiet and sys.stderr.isatty()
     progress = _Progress()
     import time as _time
     wall = _time.perf_counter()
-    while sim.step_control():
+    while _in_file(path, sim.step_control):
         if show:
             progress(sim.time, scenario.simulation.duration)
     result = sim.result(_time.perf_counter() - wall)
     if show:
         sys.stderr.write("\n")
-    if not args.no_record:
-        out = args.out or os.path.splitext(os.path.basename(path))[0] + ".rrd"
+    if out is not None:
         recording.write_run(result, scenario, out)
     if args.series or args.plots:
         from mjauv import plots
@@ -223,6 +229,19 @@ def _run_scenario(args) -> int:
             json.dump(result.summary, f, indent=2, default=_json_default, allow_nan=False)
     _print_summary(result)
     return 0 if result.passed else 1
+
+
+def _check_output_file(flag, path):
+    """A file the run will write: its folder must exist and it must not be a folder."""
+    if path is None:
+        return
+    folder = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise MjauvError(f"{flag}: {path} is a folder, expected a file name")
+    if not os.path.isdir(folder):
+        raise MjauvError(f"{flag}: no such folder: {folder}")
+    if not os.access(folder, os.W_OK):
+        raise MjauvError(f"{flag}: cannot write into {folder}")
 
 
 def _json_default(x):
@@ -263,6 +282,16 @@ def _print_summary(result):
     print("passed" if result.passed else "FAILED")
 
 
+def _in_file(path, step):
+    """Run ``step()``; a MjauvError it raises names the scenario file."""
+    try:
+        return step()
+    except MjauvError as e:
+        if not str(e).startswith(str(path)):
+            raise MjauvError(f"{path}: {e}") from None
+        raise
+
+
 def _build(path, scenario, seed=None):
     """The Simulation of a loaded scenario; its errors (controller gains, the model) name
     the file like the loader's do."""
@@ -279,7 +308,8 @@ def _build(path, scenario, seed=None):
 def _validate(args) -> int:
     from mjauv.scenario import load_scenario
     sc = load_scenario(args.file)
-    _build(args.file, sc)            # controllers check their gains, MuJoCo compiles the world
+    sim = _build(args.file, sc)      # controllers check their gains, MuJoCo compiles the world
+    _in_file(args.file, sim.step_control)   # one period: payloads, first commands
     print(f"{args.file}: ok ({len(sc.vehicles)} vehicles, controller {sc.controller.name}, "
           f"{sc.simulation.duration:g} s)")
     return 0

@@ -248,12 +248,24 @@ _GRID_AXES = ("x", "y", "z")
 _GRID_VALUES = ("u", "v", "w")
 
 
+def _float_array(name, a) -> np.ndarray:
+    """An array of numbers as floats, or MjauvError naming it (text, objects, ragged)."""
+    try:
+        kind = np.asarray(a).dtype
+    except (TypeError, ValueError):          # ragged nesting
+        kind = np.dtype(object)
+    if kind.kind not in "biuf":
+        what = {"U": "text", "S": "bytes", "O": "Python objects"}.get(kind.kind, str(kind))
+        raise MjauvError(f"array {name!r}: expected numbers, got {what}")
+    return np.asarray(a, dtype=float)
+
+
 def _grid_arrays(x, y, z, u, v, w, t=None) -> dict:
     """Checked float arrays of a gridded field; MjauvError naming the bad array."""
     out = {}
     names = _GRID_AXES + (("t",) if t is not None else ())
     for name, a in zip(names, (x, y, z, t), strict=False):
-        a = np.asarray(a, dtype=float)
+        a = _float_array(name, a)
         if a.ndim != 1 or a.size == 0 or not np.all(np.isfinite(a)) or np.any(np.diff(a) <= 0):
             raise MjauvError(f"array {name!r}: expected a 1-D, finite, strictly increasing "
                              f"axis, got shape {a.shape}")
@@ -261,7 +273,7 @@ def _grid_arrays(x, y, z, u, v, w, t=None) -> dict:
     shape = tuple(out[n].size for n in names)
     want = "(len(x), len(y), len(z)" + (", len(t))" if t is not None else ")")
     for name, a in zip(_GRID_VALUES, (u, v, w), strict=True):
-        a = np.asarray(a, dtype=float)
+        a = _float_array(name, a)
         if a.shape != shape:
             raise MjauvError(f"array {name!r}: expected shape {want} = {shape}, got {a.shape}")
         if not np.all(np.isfinite(a)):
@@ -306,7 +318,12 @@ class GridCurrent(CurrentField):
             data = np.load(path, allow_pickle=False)
         except FileNotFoundError:
             raise MjauvError(f"file: no such file {str(path)!r} (expected a .npz grid)") from None
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
+        except ValueError as e:
+            if "pickle" in str(e):              # what np.load says of a non-.npz file too
+                raise MjauvError(f"file: cannot read {str(path)!r} as a .npz grid (not a "
+                                 "numpy .npz file, or it holds Python objects)") from None
+            raise MjauvError(f"file: cannot read {str(path)!r} as a .npz grid ({e})") from None
+        except (OSError, EOFError, zipfile.BadZipFile) as e:
             raise MjauvError(f"file: cannot read {str(path)!r} as a .npz grid ({e})") from None
         if not isinstance(data, np.lib.npyio.NpzFile):
             raise MjauvError(f"file: {str(path)!r} is a single array, expected a .npz grid "
@@ -316,7 +333,12 @@ class GridCurrent(CurrentField):
             if missing:
                 raise MjauvError(f"file: {str(path)!r} has no array {missing[0]!r} "
                                  f"(expected x, y, z, u, v, w and optionally t)")
-            arrays = {n: data[n] for n in _GRID_AXES + _GRID_VALUES + ("t",) if n in data.files}
+            try:
+                arrays = {n: data[n] for n in _GRID_AXES + _GRID_VALUES + ("t",)
+                          if n in data.files}
+            except ValueError:                  # an object array: np.load refuses pickles
+                raise MjauvError(f"file: {str(path)!r}: an array holds Python objects, "
+                                 "expected numbers") from None
         try:
             _grid_arrays(**arrays)
         except MjauvError as e:

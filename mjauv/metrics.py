@@ -45,6 +45,14 @@ def pair_distances(positions, rows_per_chunk=None):
     return out
 
 
+def edge_error(positions, offsets):
+    """Relative formations: at each time (K,), the largest error of any pair's relative
+    position against its offsets' difference, |(p_i - p_j) - (o_i - o_j)| (m), over every
+    pair (i, j) of hulls: the shape error, whatever the fleet's position.  It is the pair
+    distance of p - o."""
+    return pair_distances(np.asarray(positions) - np.asarray(offsets)[None]).max(axis=1)
+
+
 def min_separation(positions):
     """Smallest distance between any two hull centres over the run (m), and when."""
     if positions.shape[1] < 2:
@@ -124,7 +132,8 @@ def compute(t, positions, leader_position, path_yaw, offsets, followers, command
 
     t (K,); positions (K, n, 3) true hull positions; leader_position (K, 3) (the leader
     vehicle or the virtual reference); path_yaw (K,); offsets (n, 3); followers: index
-    array; commands (K, n, m) actuator commands; limits (m,) their magnitudes.
+    array; commands (K, n, m) actuator commands; limits (m,) or, per vehicle, (n, m)
+    their magnitudes.
     ``final`` values are the largest over the last ``final_window`` seconds.
     """
     out = {}

@@ -137,7 +137,7 @@ def write_run(result, scenario, path: str) -> None:
                                      origins=pts, vectors=vecs * 10.0,
                                      colors=np.tile([[80, 160, 255, 255]], (len(pts), 1))
                                  ).partition([len(f[1]) for f in field]))
-        for key in ("formation_error", "tracking_error"):
+        for key in ("formation_error", "tracking_error", "edge_error"):
             if key in s:
                 send_scalars(rec, f"errors/{key}", t, s[key])
         if "connected" in s:            # 1 while the in-range graph is one component

@@ -150,6 +150,7 @@ class Expectations:
     settling_band: float | None = None               # m (default: formation_error_final)
     peak_error_after_settling: float | None = None   # m
     tracking_error_final: float | None = None        # m
+    edge_error_final: float | None = None            # m, relative formations
     min_separation: float | None = None              # m
     no_collision: bool = False
     # what a law does where it fails (the *_paper scenarios record the measured truth):
@@ -193,8 +194,11 @@ class Scenario:
 
 
 # --------------------------------------------------------------------------- entry points
-def load_scenario(path) -> Scenario:
-    """Read and validate a scenario TOML file (see docs/scenarios.md)."""
+def load_scenario(path, duration: float | None = None) -> Scenario:
+    """Read and validate a scenario TOML file (see docs/scenarios.md).
+
+    ``duration`` (s) replaces the file's ``simulation.duration`` before validation, so the
+    checks over the run (delay expressions, the reference's depth) cover the new length."""
     shown = str(path)
     p = Path(path)
     try:
@@ -214,7 +218,16 @@ def load_scenario(path) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise MjauvError(_one_line(f"{shown}: TOML syntax error: {exc}")) from None
-    return _build(data, shown, str(p.resolve()), p.stem)
+    scenario = _build(data, shown, str(p.resolve()), p.stem)
+    if duration is None:
+        return scenario
+    # again with the new duration: the checks over the run see it; the [expect] times
+    # stay bounded by the file's own duration (a shortened run then simply fails them)
+    sim = data.get("simulation")
+    data = {**data, "simulation": {**(sim if isinstance(sim, dict) else {}),
+                                   "duration": duration}}
+    return _build(data, shown, str(p.resolve()), p.stem,
+                  expect_horizon=max(float(duration), scenario.simulation.duration))
 
 
 def scenario_from_dict(data: dict, path="<dict>") -> Scenario:
@@ -387,14 +400,19 @@ def _available_controllers() -> list[str]:
     return controllers.available()
 
 
-def _controller_gain_names(name: str) -> tuple[str, ...] | None:
-    """The gain names a registered controller accepts (its ``default_gains``)."""
+def _controller_gains(name: str) -> dict | None:
+    """The gains a registered controller accepts: its ``default_gains``."""
     from mjauv import controllers
     try:
         cls = controllers.get(name)
     except MjauvError:
         return None
-    return tuple(cls.default_gains)
+    return dict(cls.default_gains)
+
+
+def _gain_kind(value):
+    from mjauv.controllers import _gain_kind as kind
+    return kind(value)
 
 
 @cache
@@ -416,7 +434,7 @@ _SECTIONS = ("scenario", "simulation", "vehicles", "leader", "environment", "com
              "controller", "expect", "coverage")
 
 
-def _build(data, shown: str, stored: str, stem: str) -> Scenario:
+def _build(data, shown: str, stored: str, stem: str, expect_horizon=None) -> Scenario:
     ctx = _Ctx(shown)
     if not isinstance(data, dict):
         raise MjauvError(f"{shown}: a scenario must be a table of sections, got {data!r}")
@@ -430,7 +448,7 @@ def _build(data, shown: str, stored: str, stem: str) -> Scenario:
     description = ctx.get(meta, "scenario", "description", ctx.string, "")
 
     simulation = _simulation(ctx, ctx.section(data, "simulation"))
-    environment = _environment(ctx, ctx.section(data, "environment"))
+    environment = _environment(ctx, ctx.section(data, "environment"), simulation)
     _check_current(ctx, environment.current, simulation.seed, stored)
     vehicles = _vehicles_section(ctx, data, environment)
     names = [v.name for v in vehicles]
@@ -444,7 +462,8 @@ def _build(data, shown: str, stored: str, stem: str) -> Scenario:
                                    leader, simulation)
     controller = _controller(ctx, ctx.section(data, "controller"), vehicles, stored)
     coverage = _coverage(ctx, data["coverage"]) if "coverage" in data else None
-    expect = _expect(ctx, ctx.section(data, "expect"), simulation, vehicles, leader)
+    expect = _expect(ctx, ctx.section(data, "expect"), simulation, vehicles, leader,
+                     simulation.duration if expect_horizon is None else expect_horizon)
     if expect.coverage_min is not None and coverage is None:
         raise ctx.error("expect.coverage_min", "needs a [coverage] region",
                         expect.coverage_min)
@@ -487,7 +506,7 @@ def _simulation(ctx: _Ctx, t: dict) -> SimulationConfig:
     return SimulationConfig(duration, timestep, rate, seed, integrator)
 
 
-def _environment(ctx: _Ctx, t: dict) -> EnvironmentConfig:
+def _environment(ctx: _Ctx, t: dict, sim: SimulationConfig) -> EnvironmentConfig:
     p = "environment"
     ctx.keys(t, p, ("seabed_depth", "current", "disturbances"))
     seabed = ctx.get(t, p, "seabed_depth", ctx.number, None, gt=0, unit="m")
@@ -497,7 +516,7 @@ def _environment(ctx: _Ctx, t: dict) -> EnvironmentConfig:
         if not _is_sequence(raw) or not all(isinstance(x, dict) for x in raw):
             raise ctx.error(f"{p}.disturbances", "must be an array of tables "
                             "([[environment.disturbances]])", raw)
-        disturbances = tuple(_disturbance(ctx, x, f"{p}.disturbances[{i}]")
+        disturbances = tuple(_disturbance(ctx, x, f"{p}.disturbances[{i}]", sim)
                              for i, x in enumerate(raw))
     current = None
     if "current" in t:
@@ -512,7 +531,7 @@ def _environment(ctx: _Ctx, t: dict) -> EnvironmentConfig:
 DISTURBANCE_FRAMES = ("world", "body")
 
 
-def _disturbance(ctx: _Ctx, t: dict, p: str) -> DisturbanceConfig:
+def _disturbance(ctx: _Ctx, t: dict, p: str, sim: SimulationConfig) -> DisturbanceConfig:
     ctx.keys(t, p, ("vehicles", "start", "frame", "force", "torque", "exosystem"))
     vehicles = None
     if "vehicles" in t:
@@ -535,9 +554,23 @@ def _disturbance(ctx: _Ctx, t: dict, p: str) -> DisturbanceConfig:
         for i, x in enumerate(value):
             if isinstance(x, str):
                 try:
-                    out.append(parse_time_expression(x))
+                    fn = parse_time_expression(x)
                 except MjauvError as exc:
                     raise ctx.error(f"{p}.{key}[{i}]", str(exc)) from None
+                # a fine grid, and the control periods at which the run will evaluate it
+                span = max(sim.duration - start, 0.0)
+                periods = np.arange(math.ceil(start * sim.control_rate - 1e-9),
+                                    math.floor(sim.duration * sim.control_rate + 1e-9) + 1)
+                tau = np.union1d(np.linspace(0.0, span, 2001),
+                                 np.clip(periods / sim.control_rate - start, 0.0, span))
+                with np.errstate(all="ignore"):
+                    v = np.broadcast_to(fn(tau), tau.shape)
+                bad = np.flatnonzero(~np.isfinite(v))
+                if bad.size:
+                    raise ctx.error(f"{p}.{key}[{i}]", "must be finite from start to the end "
+                                    f"of the run; it is {v[bad[0]]:g} at t = "
+                                    f"{tau[bad[0]]:g} s after start", x)
+                out.append(fn)
             else:
                 out.append(ctx.number(x, f"{p}.{key}[{i}]"))
         return tuple(out)
@@ -1013,22 +1046,26 @@ def _controller(ctx: _Ctx, t: dict, vehicles: tuple, stored: str) -> ControllerC
                 raise ctx.error(f"{k}.{gain}", f"also set in vehicles[{i}].gains; give a "
                                 "vehicle's gain in one place", g[gain])
         overrides[vname] = copy.deepcopy(g)
-    known = _controller_gain_names(name)
+    known = _controller_gains(name)
     if known is not None:
         tables = [(f"{p}.gains", gains)]
         tables += [(f"{p}.overrides.{n}", g) for n, g in overrides.items()]
         tables += [(f"vehicles[{i}].gains", v.gains) for i, v in enumerate(vehicles)]
         for prefix, table in tables:
-            for gain in table:
+            for gain, value in table.items():
                 if gain not in known:
                     raise ctx.error(f"{prefix}.{gain}", f"unknown gain of controller {name!r}; "
-                                    + _suggest(gain, known))
+                                    + _suggest(gain, list(known)))
+                want = _gain_kind(known[gain])      # the kind of its default
+                if want is not None and _gain_kind(value) != want:
+                    raise ctx.error(f"{prefix}.{gain}", f"must be {want} (a gain of "
+                                    f"{name!r}, default {known[gain]!r})", value)
     ground_truth = ctx.get(t, p, "ground_truth", ctx.boolean, False)
     return ControllerConfig(name=name, gains=gains, overrides=overrides,
                             ground_truth=ground_truth, module=module)
 
 
-_EXPECT_KEYS = ("formation_error_final", "settling_time", "settling_band",
+_EXPECT_KEYS = ("formation_error_final", "edge_error_final", "settling_time", "settling_band",
                 "peak_error_after_settling", "tracking_error_final", "min_separation",
                 "no_collision", "formation_error_final_min", "saturation_time_min",
                 "collisions_min", "coverage_min", "stays_connected", "link_breaks_max",
@@ -1037,7 +1074,7 @@ _EXPECT_KEYS = ("formation_error_final", "settling_time", "settling_band",
 
 
 def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
-            leader: LeaderConfig | None) -> Expectations:
+            leader: LeaderConfig | None, horizon: float) -> Expectations:
     p = "expect"
     ctx.keys(t, p, _EXPECT_KEYS)
 
@@ -1045,7 +1082,7 @@ def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
         return ctx.get(t, p, k, ctx.number, None, gt=0, unit="m")
 
     final = metres("formation_error_final")
-    settling = ctx.get(t, p, "settling_time", ctx.number, None, ge=0, le=sim.duration,
+    settling = ctx.get(t, p, "settling_time", ctx.number, None, ge=0, le=horizon,
                        unit="s, at most simulation.duration")
     band = metres("settling_band")
     if band is None:
@@ -1063,6 +1100,11 @@ def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
             raise ctx.error(f"{p}.{k}", "needs a [leader] and at least one follower, or two "
                             "vehicles without a leader (the formation error is each "
                             "vehicle's distance to its slot)", t[k])
+    edge = metres("edge_error_final")
+    if edge is not None and not relative:
+        raise ctx.error(f"{p}.edge_error_final", "needs two vehicles and no [leader] (a "
+                        "relative formation: the error of each pair against its offsets)",
+                        t["edge_error_final"])
     tracking = metres("tracking_error_final")
     if tracking is not None and (leader is None or leader.virtual):
         raise ctx.error(f"{p}.tracking_error_final", "needs a vehicle with role = 'leader' "
@@ -1077,7 +1119,7 @@ def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
         raise ctx.error(f"{p}.formation_error_final_min", "needs a [leader] and at least one "
                         "follower", t["formation_error_final_min"])
     saturation_min = ctx.get(t, p, "saturation_time_min", ctx.number, None, gt=0,
-                             le=sim.duration, unit="s, at most simulation.duration")
+                             le=horizon, unit="s, at most simulation.duration")
     collisions_min = ctx.get(t, p, "collisions_min", ctx.integer, None, gt=0)
     if collisions_min is not None and no_collision:
         raise ctx.error(f"{p}.collisions_min", "contradicts expect.no_collision = true",
@@ -1095,7 +1137,7 @@ def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
         raise ctx.error(f"{p}.link_breaks_min", "contradicts expect.link_breaks_max", breaks_min)
     observer_final = metres("observer_error_final")
     observer_settling = ctx.get(t, p, "observer_settling_time", ctx.number, None, ge=0,
-                                le=sim.duration, unit="s, at most simulation.duration")
+                                le=horizon, unit="s, at most simulation.duration")
     observer_band = metres("observer_band")
     if observer_band is None:
         observer_band = observer_final
@@ -1109,7 +1151,8 @@ def _expect(ctx: _Ctx, t: dict, sim: SimulationConfig, vehicles: tuple,
                         observer_final if observer_final is not None else observer_settling)
     return Expectations(formation_error_final=final, settling_time=settling,
                         settling_band=band, peak_error_after_settling=peak,
-                        tracking_error_final=tracking, min_separation=separation,
+                        tracking_error_final=tracking, edge_error_final=edge,
+                        min_separation=separation,
                         no_collision=no_collision, formation_error_final_min=final_min,
                         saturation_time_min=saturation_min, collisions_min=collisions_min,
                         coverage_min=coverage_min, stays_connected=stays_connected,

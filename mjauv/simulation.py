@@ -127,6 +127,7 @@ class Simulation:
         self._period = 0
         K = int(round(sim.duration / self.dt)) + 1
         nodes = len(names)
+        _check_buffer_size(scenario, K, n, nodes)
         self._log = {"t": np.zeros(K), "position": np.zeros((K, n, 3)),
                      "quaternion": np.zeros((K, n, 4)), "velocity": np.zeros((K, n, 3)),
                      "commands": np.zeros((K, n, len(COMMANDS))),
@@ -401,7 +402,13 @@ class Simulation:
             period = self.scenario.communication.message_types[kind]["period"]
             self.next_broadcast[kind] = t_next + period
             for i, ctl in enumerate(self.controllers):
-                self.channel.send(t, i, kind, ctl.broadcast(kind, obs[i]))
+                try:
+                    self.channel.send(t, i, kind, ctl.broadcast(kind, obs[i]))
+                except MjauvError as e:       # a fault on a field the payload lacks
+                    k = list(self.scenario.communication.message_types).index(kind)
+                    what = str(e).split(": ", 1)[-1]
+                    raise MjauvError(f"communication.messages[{k}].fault.fields: {what} "
+                                     f"(sent by {self.w.names[i]}'s {ctl.name})") from None
             if self.virtual:
                 ref = self._reference(t)
                 self.channel.send(t, self.n, kind, {"position": ref["position"],
@@ -532,10 +539,15 @@ class Simulation:
             has_leader = True
         met = metrics.compute(s["t"], s["position"], leader_position, slot_yaw,
                               self.offsets, followers if has_leader else np.array([], int),
-                              s["commands"], self.ctrl_limit[0] if self.n else np.ones(9),
+                              s["commands"], self.ctrl_limit if self.n else np.ones(9),
                               settling_band=(ex.settling_band if ex.settling_band is not None
                                              else ex.formation_error_final))
         s.update({k: met.pop(k) for k in ("formation_error", "follower_errors") if k in met})
+        if not (sc.leader is not None or self.leader_vehicle >= 0) and self.n >= 2:
+            edge = metrics.edge_error(s["position"], self.offsets)     # relative formation
+            s["edge_error"] = edge
+            met["edge_error_final"] = float(edge[s["t"] >= s["t"][-1] - 5.0].max())
+            met["edge_error_max"] = float(edge.max())
         if self.leader_vehicle >= 0 and self.path is not None:
             track = np.linalg.norm(s["position"][:, self.leader_vehicle] - s["reference"], axis=1)
             s["tracking_error"] = track
@@ -627,6 +639,7 @@ class Simulation:
         at_most("settling_time", "settling_time")
         at_most("peak_error_after_settling", "formation_error_max_after_settling")
         at_most("tracking_error_final", "tracking_error_final")
+        at_most("edge_error_final", "edge_error_final")
         at_most("observer_error_final", "observer_error_final")
         at_most("observer_settling_time", "observer_settling_time")
         if ex.min_separation is not None:
@@ -656,16 +669,37 @@ class Simulation:
 
 
 def run(scenario, seed=None, duration=None, progress=None) -> Result:
-    """Simulate a scenario (a Scenario or a path to its TOML file) to the end."""
+    """Simulate a scenario (a Scenario or a path to its TOML file) to the end.
+
+    ``duration`` (s) overrides the scenario's; given a file, the loader's checks over the
+    run (delay expressions, the reference's depth) see the new duration."""
     import dataclasses
 
     from mjauv.scenario import load_scenario
     if isinstance(scenario, (str, bytes)) or hasattr(scenario, "__fspath__"):
-        scenario = load_scenario(scenario)
-    if duration is not None:
+        scenario = load_scenario(scenario, duration=duration)
+    elif duration is not None:
         scenario = dataclasses.replace(
             scenario, simulation=dataclasses.replace(scenario.simulation, duration=duration))
     return Simulation(scenario, seed=seed).run(progress)
+
+
+def _check_buffer_size(scenario, rows, n, nodes):
+    """The run's buffers (one row per control period, copied once more for the series)
+    must fit in half of this machine's memory: else a one-line error, not a MemoryError
+    or the kernel's OOM killer part way through."""
+    import os
+    floats = n * (3 + 4 + 3 + 9 + 9 + 3 + 6 + 4) + 3 + 3 + 1 + 1   # + a few controller logs
+    need = 2 * rows * (8 * floats + nodes * nodes)
+    try:
+        memory = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return
+    if need > memory / 2:
+        sim = scenario.simulation
+        raise MjauvError(f"simulation.duration: {sim.duration:g} s at "
+                         f"{sim.control_rate:g} Hz is {rows} control periods, whose buffers "
+                         f"need {need / 1e9:.3g} GB; this machine has {memory / 1e9:.3g} GB")
 
 
 def _four(vehicle, key, values) -> list:

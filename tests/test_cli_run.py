@@ -259,7 +259,8 @@ BAD = {
     "unknown_model": (BASE + 'model = "remus200"\n', "vehicles[0].model"),
     "unknown_controller": (BASE + '[controller]\nname = "no_such_law"\n', "controller.name"),
     "bad_gain": (BASE + '[controller]\nname = "flocking_smc"\n[controller.gains]\n'
-                 'eta = "fast"\n', "gain eta must be a number, got 'fast'"),
+                 'eta = "fast"\n', "controller.gains.eta: must be a number (a gain of "
+                                    "'flocking_smc', default 0.5), got 'fast'"),
     "toml_syntax": (BASE.replace("[simulation]", "[simulation"), "TOML syntax error"),
     "missing_file": (None, "no such scenario file"),
 }
@@ -302,7 +303,7 @@ def test_validate_checks_the_controller_gains_too(tmp_path, capfd):
     path = _bad_file(tmp_path, "bad_gain")
     assert cli.main(["validate", str(path)]) == 2
     err = capfd.readouterr().err.splitlines()
-    assert len(err) == 1 and str(path) in err[0] and "gain eta" in err[0]
+    assert len(err) == 1 and str(path) in err[0] and "controller.gains.eta" in err[0]
 
 
 @pytest.mark.parametrize("case", ["unknown_key", "missing_file"])
@@ -323,6 +324,74 @@ def test_bad_duration_flag_exits_2(tmp_path, capfd):
     assert len(captured.err.splitlines()) == 1 and "--duration" in captured.err
 
 
+_DEMO_TEXT = (ROOT / "scenarios" / "demo_leader_follower.toml").read_text()
+# the demo for 2 s, without its [expect] (whose 120 s settling time a 2 s file cannot hold)
+SHORT = _DEMO_TEXT[:_DEMO_TEXT.index("[expect]")].replace("duration = 200.0", "duration = 2.0")
+
+
+@pytest.mark.parametrize("flags, expected", [
+    (["--seed", "-5"], "--seed must be an integer >= 0, got -5"),
+    (["--out", "nodir/run.rrd"], "--out: no such folder: "),
+    (["--out", "."], "--out: . is a folder, expected a file name"),
+    (["--out", "ok.rrd", "--summary", "nodir/s.json"], "--summary: no such folder: "),
+    (["--out", "ok.rrd", "--series", "nodir/s.npz"], "--series: no such folder: "),
+])
+def test_bad_flags_are_one_line_before_the_run_and_nothing_is_written(
+        flags, expected, tmp_path, capfd, monkeypatch):
+    """Output folders are checked before the run, so no output set is half written."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "short.toml").write_text(SHORT)
+    code = cli.main(["run", "short.toml", "--quiet", *flags])
+    captured = capfd.readouterr()
+    assert code == 2 and captured.out == ""
+    assert len(captured.err.splitlines()) == 1 and expected in captured.err, captured.err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["short.toml"]
+
+
+def test_duration_flag_goes_through_the_loaders_checks(tmp_path, capfd):
+    """The file's own 5 s are fine; with --duration 20 its delay expression turns
+    negative at t = 10 s, which the loader must catch before the run, naming the key."""
+    path = tmp_path / "delay.toml"
+    path.write_text(SHORT.replace("duration = 2.0", "duration = 5.0").replace(
+        "extra_delay = 0.2 ", 'extra_delay = "log(10 - t)" '))
+    assert cli.main(["validate", str(path)]) == 0
+    capfd.readouterr()
+    code = cli.main(["run", str(path), "--duration", "20", "--no-record", "--quiet"])
+    err = capfd.readouterr().err
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert str(path) in err and "communication.extra_delay" in err
+
+
+def test_duration_flag_shortens_a_file_whose_expectations_need_the_whole_run(tmp_path):
+    """The demo's settling time (120 s) is beyond a 20 s run: it runs, and fails it."""
+    p = mjauv("run", DEMO, "--duration", "20", "--no-record", "--quiet", cwd=tmp_path)
+    assert p.returncode == 1, p.stdout + p.stderr
+    assert p.stdout.startswith("demo_leader_follower: 20.0 s simulated")
+    assert "FAIL settling_time" in p.stdout
+
+
+def test_validate_runs_the_first_period_so_payload_faults_are_checked(tmp_path, capfd):
+    """A fault on a field the controller's payload lacks: caught by validate (which runs
+    the first control period), one line naming the file and the message type's key."""
+    path = tmp_path / "fault.toml"
+    path.write_text(SHORT.replace('topology = "in_range"', 'topology = "in_range"\n'
+                                  'fault = { gain = [0.1, 0.9], fields = ["bogus"] }'))
+    for argv in (["validate", str(path)], ["run", str(path), "--no-record", "--quiet"]):
+        assert cli.main(argv) == 2
+        err = capfd.readouterr().err
+        assert len(err.splitlines()) == 1, err
+        assert f"{path}: communication.messages[0].fault.fields: a 'state' payload has no " \
+               "field 'bogus'" in err
+
+
+def test_a_run_too_long_for_memory_is_one_line(tmp_path, capfd):
+    path = tmp_path / "long.toml"
+    path.write_text(SHORT.replace("duration = 2.0", "duration = 1e12"))
+    assert cli.main(["validate", str(path)]) == 2
+    err = capfd.readouterr().err
+    assert len(err.splitlines()) == 1 and "simulation.duration: 1e+12 s at 10 Hz" in err
+
+
 def test_expectation_values_in_summary_are_the_metrics(failing_run):
     _, summary = failing_run
     s = json.loads(summary.read_text())
@@ -341,3 +410,15 @@ def test_a_reader_that_goes_away_gets_no_traceback(tmp_path):
     err = p.stderr.read().decode()
     assert p.wait(timeout=60) == 1
     assert "Traceback" not in err and "Exception ignored" not in err, err
+
+
+def test_progress_bar_only_on_a_terminal(tmp_path, capsys):
+    """Piped (no TTY) the run draws nothing; the bar itself redraws one line in place."""
+    p = mjauv("run", DEMO, "--duration", "2", "--no-record", cwd=tmp_path)
+    assert "\r" not in p.stderr and "[" not in p.stderr
+    bar = cli._Progress()
+    for t in (0.0, 0.5, 0.5, 1.0):
+        bar(t, 1.0)
+    err = capsys.readouterr().err
+    assert err.count("\r") == 3 and "\n" not in err          # 0 %, 50 %, 100 %: redrawn
+    assert err.endswith("[#########################] 100%  t =     1.0 s")

@@ -1,4 +1,6 @@
 """Controller registry and the built-in laws' guards."""
+import dataclasses
+
 import pytest
 
 from mjauv import controllers
@@ -69,13 +71,34 @@ def test_a_gain_of_the_wrong_kind_is_one_line(name):
     cls = controllers.get(name)
     key = _numeric_gain(cls)
     model = cls.models[0] if cls.models else "remus100"
-    sc = scenario_from_dict({
+    data = {
         "simulation": {"duration": 1.0},
         "leader": {"type": "line", "virtual": True, "start": [0, 0, -5], "speed": 0.5},
         "vehicles": [{"name": "a", "model": model, "position": [0, 0, -5]}],
         "controller": {"name": name, "gains": {key: "oops"}},
-    })
+    }
+    # the loader names the table and key ...
     with pytest.raises(MjauvError) as e:
-        Simulation(sc)
+        scenario_from_dict(data)
+    assert f"controller.gains.{key}: must be a number (a gain of {name!r}" in str(e.value)
+    assert "got 'oops'" in str(e.value) and "\n" not in str(e.value)
+    # ... and a Scenario built around the loader still meets the controller's own check
+    good = scenario_from_dict({**data, "controller": {"name": name}})
+    bad = dataclasses.replace(good, controller=dataclasses.replace(
+        good.controller, gains={key: "oops"}))
+    with pytest.raises(MjauvError) as e:
+        Simulation(bad)
     assert f"gain {key} must be a number, got 'oops'" in str(e.value)
     assert "\n" not in str(e.value)
+
+
+def test_a_gain_of_the_wrong_kind_is_named_by_its_table():
+    base = {"simulation": {"duration": 1.0},
+            "leader": {"type": "line", "virtual": True, "start": [0, 0, -5], "speed": 0.5},
+            "vehicles": [{"name": "a", "position": [0, 0, -5]}]}
+    with pytest.raises(MjauvError, match=r"controller\.overrides\.a\.lookahead: must be a "
+                                         r"number .*got True"):
+        scenario_from_dict({**base, "controller": {"overrides": {"a": {"lookahead": True}}}})
+    with pytest.raises(MjauvError, match=r"vehicles\[0\]\.gains\.k_along: must be a number"):
+        scenario_from_dict({**base, "vehicles": [{**base["vehicles"][0],
+                                                  "gains": {"k_along": [1, 2]}}]})

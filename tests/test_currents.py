@@ -252,6 +252,15 @@ def test_grid_file_errors_name_file_and_array(tmp_path):
     (tmp_path / "text.npz").write_text("not a zip")
     with pytest.raises(MjauvError, match=r"file: cannot read"):
         make_current({"type": "grid", "file": "text.npz"}, base_dir=tmp_path)
+    # arrays of text or of Python objects: one line naming the file and the array
+    np.savez(tmp_path / "words.npz", x=np.array(["a", "b", "c"]), y=y, z=z,
+             u=np.zeros((3, 4, 2)), v=np.zeros((3, 4, 2)), w=np.zeros((3, 4, 2)))
+    with pytest.raises(MjauvError, match=r"words\.npz.*array 'x': expected numbers, got text"):
+        make_current({"type": "grid", "file": "words.npz"}, base_dir=tmp_path)
+    np.savez(tmp_path / "objects.npz", x=np.array([0.0, "b", None], dtype=object), y=y, z=z,
+             u=np.zeros((3, 4, 2)), v=np.zeros((3, 4, 2)), w=np.zeros((3, 4, 2)))
+    with pytest.raises(MjauvError, match=r"objects\.npz.*Python objects"):
+        make_current({"type": "grid", "file": "objects.npz"}, base_dir=tmp_path)
     with pytest.raises(MjauvError, match="array 'x'.*increasing"):
         write_grid(tmp_path / "w.npz", x[::-1], y, z, *[np.zeros((3, 4, 2))] * 3)
     linear_grid(tmp_path)                                # no time axis: time_scale is an error

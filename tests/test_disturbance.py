@@ -103,3 +103,19 @@ def test_a_faster_internal_model_learns_the_transient_not_the_disturbance():
         finals[gamma] = r.summary["metrics"]["formation_error_final"]
     assert before[5.0] > 10.0 * before[0.05] and before[5.0] > 10.0      # N
     assert finals[5.0] > finals[0.05]
+
+
+@pytest.mark.parametrize("expression, where", [("log(-1 - t)", "nan at t = 0 s"),
+                                               ("1/(t - 3)", "inf at t = 3 s")])
+def test_a_force_expression_that_is_not_finite_over_the_run_is_a_load_error(expression,
+                                                                               where):
+    """Caught at load (exit 2), not as a NaN divergence part way through the run (exit 1);
+    t = 3 s after start falls on a control period, which the check samples too."""
+    from mjauv.errors import MjauvError
+    from mjauv.scenario import scenario_from_dict
+    data = {"simulation": {"duration": 10.0},
+            "vehicles": [{"name": "a", "position": [0, 0, -5]}],
+            "environment": {"disturbances": [{"force": [expression, 0, 0], "start": 1.0}]}}
+    with pytest.raises(MjauvError, match=r"environment\.disturbances\[0\]\.force\[0\]: must be "
+                                         r"finite .*" + where):
+        scenario_from_dict(data)

@@ -16,6 +16,7 @@ import pytest
 from mjauv import controllers
 from mjauv.controllers import Command, Controller
 from mjauv.currents import VortexCurrent
+from mjauv.errors import MjauvError
 from mjauv.scenario import scenario_from_dict
 from mjauv.simulation import Simulation, run
 
@@ -475,3 +476,54 @@ def test_the_package_level_api():
     assert sim.step_control() and sim.time == pytest.approx(0.1)
     with pytest.raises(AttributeError):
         mjauv.no_such_thing  # noqa: B018
+
+
+@controllers.register
+class TunnelHold(Controller):
+    """5 N on every tunnel thruster of a hover hull; nothing on a plain one."""
+    name = "test_tunnel_hold"
+    default_gains = {}
+
+    def __call__(self, obs, inbox):
+        return Command(tunnels=[5.0] * 4) if self.vehicle.model == "remus100_hover" \
+            else Command()
+
+
+@pytest.mark.parametrize("order", [("remus100", "remus100_hover"),
+                                   ("remus100_hover", "remus100")])
+def test_effort_and_saturation_use_each_vehicles_own_limits(order):
+    """A mixed fleet: the hover hull's 5 N of 30 N is never saturated and its effort is
+    4 (5/30)^2 per second, whichever vehicle comes first (each has its own limits)."""
+    sc = scenario_from_dict({
+        "simulation": {"duration": 4.0, "timestep": 0.01},
+        "vehicles": [{"name": f"v{i}", "model": m, "position": [0, 20.0 * i, -5]}
+                     for i, m in enumerate(order)],
+        "controller": {"name": "test_tunnel_hold"}})
+    v = run(sc).summary["vehicles"]
+    hover = "v0" if order[0] == "remus100_hover" else "v1"
+    assert v[hover]["saturation_time"] == 0.0
+    # the first period's row holds the initial (zero) commands, so 3.9 s of 5 N
+    assert v[hover]["control_effort"] == pytest.approx(4 * (5 / 30) ** 2 * 3.9, rel=0.05)
+
+
+def test_relative_formations_report_the_edge_error():
+    """No leader: the error of every pair against its offsets.  Three passive, neutrally
+    buoyant hulls at rest, one 1 m out of its place: every pair with it is 1 m off."""
+    offsets = [[0.0, 0.0, 0.0], [0.0, 10.0, 0.0], [10.0, 0.0, 0.0]]
+    vehicles = [{"name": f"h{i}", "position": [o[0] + (1.0 if i == 2 else 0.0), o[1], -10.0],
+                 "offset": o, "overrides": NEUTRAL, "speed": 0.0}
+                for i, o in enumerate(offsets)]
+    sc = passive_scenario(vehicles, duration=2.0)
+    r = run(sc)
+    np.testing.assert_allclose(r.series["edge_error"], 1.0, atol=1e-3)
+    assert r.summary["metrics"]["edge_error_final"] == pytest.approx(1.0, abs=1e-3)
+    data = {"simulation": {"duration": 2.0}, "vehicles": vehicles,
+            "controller": {"name": "test_passive"}}
+    for threshold, passed in ((1.01, True), (0.99, False)):
+        r = run(scenario_from_dict({**data, "expect": {"edge_error_final": threshold}}))
+        assert r.summary["expectations"]["edge_error_final"]["passed"] is passed
+    with pytest.raises(MjauvError, match=r"expect\.edge_error_final: needs two vehicles and "
+                                         r"no \[leader\]"):
+        scenario_from_dict({**data, "leader": {"type": "line", "virtual": True,
+                                               "start": [0, 0, -10], "speed": 1.0},
+                            "expect": {"edge_error_final": 1.0}})
