@@ -434,6 +434,11 @@ def _errors(fig, run, settling_band=None):
         if fleet is not None:
             ax.plot(run.t, fleet, color="k", lw=4.0, alpha=0.25, zorder=1,
                     label="formation error (largest follower)")
+        edge = _series_1d(run, "edge_error")        # relative formations only
+        if edge is not None:
+            ax.plot(run.t, edge, color="k", lw=1.2, ls="--",
+                    label="edge error (largest pair)")
+            _threshold(ax, expectations.get("edge_error_final"), "edge_error_final threshold")
         band = settling_band if settling_band is not None else metrics.get("settling_band")
         if band is None:
             band = run.summary.get("settling_band")
