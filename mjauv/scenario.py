@@ -557,14 +557,7 @@ def _disturbance(ctx: _Ctx, t: dict, p: str, sim: SimulationConfig) -> Disturban
                     fn = parse_time_expression(x)
                 except MjauvError as exc:
                     raise ctx.error(f"{p}.{key}[{i}]", str(exc)) from None
-                # a fine grid, and the control periods at which the run will evaluate it
-                span = max(sim.duration - start, 0.0)
-                periods = np.arange(math.ceil(start * sim.control_rate - 1e-9),
-                                    math.floor(sim.duration * sim.control_rate + 1e-9) + 1)
-                tau = np.union1d(np.linspace(0.0, span, 2001),
-                                 np.clip(periods / sim.control_rate - start, 0.0, span))
-                with np.errstate(all="ignore"):
-                    v = np.broadcast_to(fn(tau), tau.shape)
+                tau, v = _over_the_run(fn, sim, start)
                 bad = np.flatnonzero(~np.isfinite(v))
                 if bad.size:
                     raise ctx.error(f"{p}.{key}[{i}]", "must be finite from start to the end "
@@ -877,6 +870,19 @@ _DISTRIBUTION_PARAMS = {"uniform": ("low", "high"), "normal": ("mean", "std"),
                         "exponential": ("mean",)}
 
 
+def _over_the_run(fn, sim: SimulationConfig, start: float = 0.0):
+    """An expression of time sampled where a run can evaluate it: 2001 instants from
+    ``start`` to the end, and every control period (where the simulation does).  Returns
+    (t - start, values); numpy's warnings are silenced (callers check the values)."""
+    span = max(sim.duration - start, 0.0)
+    periods = np.arange(math.ceil(start * sim.control_rate - 1e-9),
+                        math.floor(sim.duration * sim.control_rate + 1e-9) + 1)
+    tau = np.union1d(np.linspace(0.0, span, 2001),
+                     np.clip(periods / sim.control_rate - start, 0.0, span))
+    with np.errstate(all="ignore"):
+        return tau, np.broadcast_to(fn(tau), tau.shape)
+
+
 def _extra_delay(ctx: _Ctx, value, key: str, sim: SimulationConfig):
     if _is_number(value):
         return ctx.number(value, key, ge=0, unit="s")
@@ -885,9 +891,7 @@ def _extra_delay(ctx: _Ctx, value, key: str, sim: SimulationConfig):
             fn = parse_time_expression(value)
         except MjauvError as exc:
             raise ctx.error(key, str(exc)) from None
-        t = np.linspace(0.0, sim.duration, 2001)
-        with np.errstate(all="ignore"):
-            v = fn(t)
+        t, v = _over_the_run(fn, sim)
         bad = np.flatnonzero(~np.isfinite(v) | (v < 0))
         if bad.size:
             i = bad[0]

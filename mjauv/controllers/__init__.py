@@ -10,6 +10,7 @@ read MuJoCo state; one that declares ``ground_truth = True`` gets ``observation.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -131,16 +132,11 @@ def _quat_to_mat(q):
     return quat_to_mat(q)
 
 
-_DEPTH_SENSOR = None
-
-
+@functools.cache
 def _depth_sensor():
     """The depth sensor's position in the body (FLU, m), as floats."""
-    global _DEPTH_SENSOR
-    if _DEPTH_SENSOR is None:
-        from mjauv.vehicles import SENSOR_SITES
-        _DEPTH_SENSOR = tuple(float(x) for x in SENSOR_SITES["depth"])
-    return _DEPTH_SENSOR
+    from mjauv.vehicles import SENSOR_SITES
+    return tuple(float(x) for x in SENSOR_SITES["depth"])
 
 
 _REGISTRY: dict[str, type] = {}
