@@ -11,6 +11,7 @@ import math
 import os
 import sys
 
+from mjauv import _resources
 from mjauv._atomic import atomic_path
 from mjauv.errors import MjauvError
 
@@ -125,9 +126,8 @@ def _write_csv(path, series):
             w.writerow([f"{x:.9g}" for x in row])
 
 
-SCENARIOS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                         "scenarios")
-DEMO = os.path.join(SCENARIOS, "demo_leader_follower.toml")
+SCENARIOS = str(_resources.scenarios_dir())     # the bundled scenarios (package data)
+DEMO = str(_resources.demo_scenario())
 
 
 def _run_parsers(sub):
@@ -327,9 +327,14 @@ def _plot(args) -> int:
 def _list(args) -> int:
     from mjauv import controllers, vehicles
     print("scenarios:")
+    # relative to the working folder when under it (the repository root: scenarios/...),
+    # else where the installed package keeps them
+    here = os.getcwd()
     for f in sorted(os.listdir(SCENARIOS)) if os.path.isdir(SCENARIOS) else []:
         if f.endswith(".toml"):
-            print(f"  {os.path.join('scenarios', f)}")
+            path = os.path.join(SCENARIOS, f)
+            inside = os.path.commonpath([here, path]) == here
+            print(f"  {os.path.relpath(path, here) if inside else path}")
     print("controllers:")
     for c in controllers.available():
         print(f"  {c}")

@@ -12,20 +12,20 @@ from __future__ import annotations
 
 import difflib
 import math
-import os
 import tomllib
 from functools import cache
 from pathlib import Path
 
 import mujoco
 
+from mjauv import _resources
 from mjauv.errors import MjauvError
 
 VARIANTS = ("remus100", "remus100_hover")
 COEFFICIENT_SETS = ("adjusted", "table42")
 FIN_MODELS = ("surfaces", "lumped")
 
-_ASSETS = Path(os.environ.get("MJAUV_ASSETS", Path(__file__).resolve().parents[1] / "assets"))
+_ASSETS = _resources.assets_dir()   # the bundled assets/, or $MJAUV_ASSETS
 
 
 def vehicle_dir(name: str = "remus100") -> Path:

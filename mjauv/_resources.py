@@ -1,0 +1,41 @@
+"""Where the bundled data lives: vehicle assets, scenarios and campaign files.
+
+The repository keeps them in the top-level folders ``assets/``, ``scenarios/`` and
+``campaigns/``; ``mjauv/_data/`` holds a relative symlink to each.  An editable install
+(``pip install -e .``) reads them through the links; a wheel (or ``pip install .``) holds
+real copies under ``mjauv/_data/`` (package data, see ``[tool.setuptools.package-data]``
+in pyproject.toml).  Either way the one lookup below, ``importlib.resources``, finds them.
+"""
+from __future__ import annotations
+
+import os
+from importlib.resources import files
+from pathlib import Path
+
+
+def _data(name: str) -> Path:
+    root = files("mjauv") / "_data" / name
+    if not isinstance(root, Path):      # e.g. imported from a zip: MuJoCo needs real files
+        raise RuntimeError(f"mjauv's bundled {name}/ is not a folder on disk: {root}")
+    return root.resolve()
+
+
+def assets_dir() -> Path:
+    """The vehicle assets folder (``vehicles/<name>/``); ``MJAUV_ASSETS`` overrides it."""
+    override = os.environ.get("MJAUV_ASSETS")
+    return Path(override) if override else _data("assets")
+
+
+def scenarios_dir() -> Path:
+    """The bundled scenario files (``*.toml``)."""
+    return _data("scenarios")
+
+
+def campaigns_dir() -> Path:
+    """The bundled campaign files (``*.toml``); may not exist if there are none."""
+    return _data("campaigns")
+
+
+def demo_scenario() -> Path:
+    """The scenario ``mjauv run`` runs when given no file."""
+    return scenarios_dir() / "demo_leader_follower.toml"
