@@ -126,6 +126,23 @@ def observer(t, estimate, truth, band=None, final_window=5.0):
     return out
 
 
+def path_following(t, cross_track, along_track=None, final_window=5.0) -> dict:
+    """Summary of the path-following errors that a law logs (cross_track_error,
+    along_track_error; (K, n), m, NaN for a vehicle that logs none): the largest |error|
+    over the vehicles in the last ``final_window`` s, and the RMS over vehicles and run."""
+    out = {}
+    for name, e in (("cross_track_error", cross_track), ("along_track_error", along_track)):
+        if e is None:
+            continue
+        e = np.abs(np.asarray(e, float))
+        if not np.isfinite(e).any():
+            continue
+        final = e[t >= t[-1] - final_window]
+        out[f"{name}_final"] = float(np.nanmax(final)) if np.isfinite(final).any() else None
+        out[f"{name}_rms"] = float(np.sqrt(np.nanmean(e ** 2)))
+    return out
+
+
 def compute(t, positions, leader_position, path_yaw, offsets, followers, commands,
             limits, settling_band=None, final_window=5.0):
     """All metrics of a run.

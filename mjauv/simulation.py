@@ -561,6 +561,9 @@ class Simulation:
                 region, [s["position"][:, i, :2] for i in range(self.n)],
                 cv.swath_half_width, cv.resolution)
             met["coverage"] = float(fraction)
+        if "controller/cross_track_error" in s:       # path-following laws log these
+            met.update(metrics.path_following(s["t"], s["controller/cross_track_error"],
+                                              s.get("controller/along_track_error")))
         if self.n >= 2:                 # the in-range graph (the acoustic range)
             conn = metrics.connectivity(s["t"], s["position"], sc.communication.range)
             s["connected"] = conn.pop("connected")
