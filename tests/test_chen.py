@@ -27,6 +27,7 @@ def smc():
     return run("scenarios/chen_smc.toml")
 
 
+@pytest.mark.slow
 def test_every_follower_estimates_the_leader_and_tracks_its_slot(smc):
     r = smc
     s = r.series
@@ -63,6 +64,7 @@ def test_the_adaptive_law_without_adaptation_is_eq_18():
     assert np.all(m == m[0]) and np.all(m[0] > 65.0)    # 30.5 kg hull + 35.5 kg added mass
 
 
+@pytest.mark.slow
 def test_adaptive_law_against_eq_18_on_the_hull(smc):
     """The measured truth of "the adaptive law tracks faster" (docs/paper_vs_testbed.md)."""
     adaptive = run("scenarios/chen_adaptive.toml")

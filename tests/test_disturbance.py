@@ -65,6 +65,7 @@ def test_exosystem_series_is_the_exosystem():
     assert np.allclose(res.series["disturbance"][i, 0, :3], want)
 
 
+@pytest.mark.slow
 def test_disturbance_case_with_and_without_internal_model():
     """The measured truth of the disturbance case: the disturbance deforms the square
     (larger error after it than the same run without it); with and without the internal
@@ -86,6 +87,7 @@ def test_disturbance_case_with_and_without_internal_model():
     assert runs["im"][1] < HULL_LENGTH / 2 and runs["no_im"][1] < HULL_LENGTH / 2
 
 
+@pytest.mark.slow
 def test_a_faster_internal_model_learns_the_transient_not_the_disturbance():
     """Why the internal model does not help on the hull (measured truth): it reads every
     absolute velocity error as disturbance, so a faster one (gamma = 5) builds an estimate

@@ -56,6 +56,7 @@ def _in_step_from(s, on, band):
     return float(s["t"][out[-1] + 1]) if len(out) else float(s["t"][0])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
 def test_los_baseline_covers_the_region_in_one_pass(seed):
     fraction, s, on = _region_run("scenarios/region_search.toml", seed)
@@ -74,6 +75,7 @@ def test_los_baseline_covers_the_region_in_one_pass(seed):
                                atol=1e-3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
 def test_paper_law_covers_the_region_in_one_pass(seed):
     fraction, s, on = _region_run("scenarios/region_search_smc.toml", seed)

@@ -26,6 +26,7 @@ def test_there_are_scenarios():
     assert SCENARIOS
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.name for p in SCENARIOS])
 def test_scenario_meets_its_expectations(path, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)                   # MuJoCo's log file, if any, lands here
