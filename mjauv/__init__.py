@@ -5,6 +5,7 @@ The Python API in one place::
     import mjauv
     result = mjauv.run("scenarios/demo_leader_follower.toml")   # -> mjauv.Result
     sim = mjauv.Simulation(mjauv.load_scenario("my.toml"))        # step_control(), ...
+    runs = mjauv.campaign("campaigns/demo_loss_delay.toml")        # -> CampaignResult
 
 (imported on first use, so ``import mjauv`` and the CLI stay quick to start).
 """
@@ -13,13 +14,16 @@ from mjauv import _plugin
 _plugin.load()
 
 __version__ = "0.1.0"
-__all__ = ["Result", "Simulation", "load_scenario", "run", "scenario_from_dict"]
+__all__ = ["Result", "Simulation", "campaign", "load_scenario", "run", "scenario_from_dict"]
 
 _LAZY = {"run": "simulation", "Simulation": "simulation", "Result": "simulation",
          "load_scenario": "scenario", "scenario_from_dict": "scenario"}
 
 
 def __getattr__(name):
+    if name == "campaign":        # the sub-package, callable: mjauv.campaign("file.toml")
+        import importlib
+        return importlib.import_module("mjauv.campaign")
     if name in _LAZY:
         import importlib
         return getattr(importlib.import_module(f"mjauv.{_LAZY[name]}"), name)

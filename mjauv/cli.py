@@ -144,7 +144,7 @@ def _run_parsers(sub):
     q = sub.add_parser("plot", help="PNG figures of a saved series file (mjauv run --series)")
     q.add_argument("file", help="series .npz")
     q.add_argument("--out", metavar="DIR", default=None, help="folder (default <file>_plots)")
-    v = sub.add_parser("validate", help="check a scenario file")
+    v = sub.add_parser("validate", help="check a scenario or campaign file")
     v.add_argument("file")
     sub.add_parser("list", help="bundled scenarios, controllers and vehicles")
     y = sub.add_parser("synthesize", help="LMI gain synthesis (needs mjauv[synth])")
@@ -166,6 +166,129 @@ def _run_parsers(sub):
     y.add_argument("--check-gain", type=float, default=None,
                    help="k_w to certify (default: the paper's 11.9577)")
     y.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _campaign_parser(sub):
+    p = sub.add_parser(
+        "campaign", help="many runs of a scenario on Dask: grids, variants, random draws",
+        description="mjauv campaign FILE runs a campaign (docs/campaigns.md); "
+        "mjauv campaign show DIR RUN_ID writes one run as a scenario file; "
+        "mjauv campaign plot DIR draws its figures.  Exit codes: 0 every cell meets the "
+        "campaign's success criteria, 1 some do not, 2 bad input, 130 interrupted "
+        "(the finished runs are kept: --resume finishes).")
+    p.add_argument("args", nargs="+", metavar="FILE | show DIR RUN_ID | plot DIR")
+    p.add_argument("--out", metavar="DIR|FILE",
+                   help="results folder (default <name>_campaign); with show, the scenario "
+                        "file; with plot, the figures' folder (default DIR/figures)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: one per core)")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="run on the Dask cluster whose scheduler is at ADDRESS "
+                        "(e.g. tcp://10.0.0.5:8786) instead of a local one")
+    p.add_argument("--serial", action="store_true", help="run in this process, no Dask")
+    p.add_argument("--resume", action="store_true",
+                   help="run only the runs the results folder lacks")
+    p.add_argument("--no-record", action="store_true",
+                   help="write none of the recordings the campaign's [record] asks for")
+    p.add_argument("--rrd", metavar="FILE", help="show: also run it and write a recording")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+class _CampaignProgress:
+    """runs done / total, failures and ETA on stderr: a bar on a terminal, else a line
+    at every tenth of the campaign."""
+
+    def __init__(self, tty):
+        self.tty, self.last = tty, -1
+
+    def __call__(self, done, total, failures, eta):
+        tenth = 10 * done // total
+        if not self.tty and tenth == self.last:
+            return
+        self.last = tenth
+        bar = "#" * (25 * done // total)
+        eta_text = f"{eta / 60:.1f} min" if eta >= 90 else f"{eta:.0f} s"
+        line = (f"  [{bar:<25}] {done}/{total} runs, {failures} failed, ETA {eta_text}")
+        sys.stderr.write(f"\r{line}" if self.tty else line + "\n")
+        sys.stderr.flush()
+
+
+def _campaign(args) -> int:
+    from mjauv import campaign as campaigns
+    action, rest = args.args[0], args.args[1:]
+    if action == "show":
+        if len(rest) != 2 or not rest[1].isdigit():
+            raise MjauvError("usage: mjauv campaign show DIR RUN_ID [--out FILE] [--rrd FILE]")
+        folder, run_id = rest[0], int(rest[1])
+        path = campaigns.show_run(folder, run_id, args.out)
+        print(path)
+        if args.rrd:
+            _check_output_file("--rrd", args.rrd)
+            from mjauv import recording
+            from mjauv.scenario import load_scenario
+            from mjauv.simulation import run
+            scenario = load_scenario(path)
+            recording.write_run(run(scenario), scenario, args.rrd)
+            print(args.rrd)
+        return 0
+    if action == "plot":
+        if len(rest) != 1:
+            raise MjauvError("usage: mjauv campaign plot DIR [--out FOLDER]")
+        from mjauv.campaign import figures
+        from mjauv.campaign.results import read_table
+        folder = rest[0]
+        campaign, info = campaigns.load_folder(folder)
+        report_path = os.path.join(folder, "report.json")
+        try:
+            with open(report_path) as f:
+                report = json.load(f)
+        except FileNotFoundError:
+            raise MjauvError(f"{folder}: no report.json (the campaign has not finished; "
+                             "--resume it)") from None
+        for path in figures.plot_campaign(read_table(folder), report, info["design"],
+                                          args.out or os.path.join(folder, "figures")):
+            print(path)
+        return 0
+    if rest:
+        raise MjauvError(f"mjauv campaign takes one campaign file, got {len(args.args)} "
+                         "arguments (or: show DIR RUN_ID, plot DIR)")
+    if args.workers is not None and args.workers < 1:
+        raise MjauvError(f"--workers must be an integer >= 1, got {args.workers}")
+    if args.serial and (args.workers is not None or args.scheduler is not None):
+        raise MjauvError("--serial runs in this process: give it without --workers and "
+                         "--scheduler")
+    show = not args.quiet
+    try:
+        result = campaigns.run_campaign(
+            action, args.out, workers=args.workers, scheduler=args.scheduler,
+            serial=args.serial, resume=args.resume, record=not args.no_record,
+            progress=_CampaignProgress(sys.stderr.isatty()) if show else None)
+    except campaigns.CampaignInterrupted as exc:
+        sys.stderr.write(f"\nmjauv: {exc}\n")
+        return 130
+    if show and sys.stderr.isatty():
+        sys.stderr.write("\n")
+    _print_campaign(result)
+    return 0 if result.passed else 1
+
+
+def _count(n, noun) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
+def _print_campaign(result):
+    rep = result.report
+    summary = rep["summary"]
+    counts = ", ".join(f"{n} {s}" for s, n in rep["status"].items() if n)
+    print(f"{rep['name']}: {_count(rep['runs'], 'run')} in {_count(summary['cells'], 'cell')} "
+          f"({counts})")
+    print(f"  cells meeting the success criteria: {summary['cells_meeting']} of "
+          f"{summary['cells']}")
+    for name in ("results.parquet", "report.md", "report.json"):
+        print(f"  wrote {os.path.join(result.folder, name)}")
+    for path in result.recordings:
+        print(f"  wrote {path}")
+    print("passed" if result.passed else "FAILED")
 
 
 class _Progress:
@@ -306,7 +429,15 @@ def _build(path, scenario, seed=None):
 
 
 def _validate(args) -> int:
+    from mjauv.campaign.spec import is_campaign_file
     from mjauv.scenario import load_scenario
+    if is_campaign_file(args.file):
+        from mjauv.campaign import check_runs, load_campaign
+        c = load_campaign(args.file)
+        check_runs(c)
+        print(f"{args.file}: ok (campaign {c.name!r}: {_count(c.cells, 'cell')} x "
+              f"{_count(c.runs, 'run')} = {_count(c.total_runs, 'run')})")
+        return 0
     sc = load_scenario(args.file)
     sim = _build(args.file, sc)      # controllers check their gains, MuJoCo compiles the world
     _in_file(args.file, sim.step_control)   # one period: payloads, first commands
@@ -420,6 +551,7 @@ def main(argv=None) -> int:
     parser = _Parser(prog="mjauv", description="MuJoCo testbed for multi-AUV formation control")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _run_parsers(sub)
+    _campaign_parser(sub)
     _maneuver_parser(sub)
     args = parser.parse_args(argv)
     try:
@@ -441,6 +573,7 @@ def main(argv=None) -> int:
 
 def _dispatch(args) -> int:
     commands = {"run": _run_scenario, "validate": _validate, "list": _list, "plot": _plot,
+                "campaign": _campaign,
                 "maneuver": _run_maneuver, "synthesize": _synthesize}
     return commands[args.command](args) if args.command in commands else 2
 

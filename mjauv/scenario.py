@@ -201,23 +201,7 @@ def load_scenario(path, duration: float | None = None) -> Scenario:
     checks over the run (delay expressions, the reference's depth) cover the new length."""
     shown = str(path)
     p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except FileNotFoundError:
-        raise MjauvError(f"{shown}: no such scenario file") from None
-    except IsADirectoryError:
-        raise MjauvError(f"{shown}: is a directory, expected a scenario file (.toml)") from None
-    except OSError as exc:
-        raise MjauvError(f"{shown}: cannot read the scenario file: {exc.strerror}") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise MjauvError(f"{shown}: not UTF-8 text (byte {exc.start}); a scenario file is "
-                         "TOML") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise MjauvError(_one_line(f"{shown}: TOML syntax error: {exc}")) from None
+    data = read_toml(p, shown, "scenario")
     scenario = _build(data, shown, str(p.resolve()), p.stem)
     if duration is None:
         return scenario
@@ -241,6 +225,28 @@ def scenario_from_dict(data: dict, path="<dict>") -> Scenario:
     path = str(path)
     stem = "scenario" if path == "<dict>" else Path(path).stem
     return _build(data, path, path, stem)
+
+
+def read_toml(path: Path, shown: str, what: str) -> dict:
+    """A TOML file's tables (a UTF-8 byte-order mark is allowed), or one MjauvError line
+    naming the file (``shown``) and what it should be (``what``: "scenario", ...)."""
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise MjauvError(f"{shown}: no such {what} file") from None
+    except IsADirectoryError:
+        raise MjauvError(f"{shown}: is a directory, expected a {what} file (.toml)") from None
+    except OSError as exc:
+        raise MjauvError(f"{shown}: cannot read the {what} file: {exc.strerror}") from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise MjauvError(f"{shown}: not UTF-8 text (byte {exc.start}); a {what} file is "
+                         "TOML") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise MjauvError(_one_line(f"{shown}: TOML syntax error: {exc}")) from None
 
 
 # --------------------------------------------------------------------------- helpers

@@ -1,0 +1,176 @@
+"""Where a campaign's runs execute: in this process, or on Dask workers.
+
+A task is one run (seconds to minutes of work, a scenario dict in, one row out): no shared
+state, no large transfers.  ``execute_run`` is what a worker does with a task; it first
+checks that the worker runs the same mjauv, MuJoCo and plugin build as the campaign (the
+numbers would not be comparable otherwise).  The Dask engine uses a ``LocalCluster`` of
+worker processes (one thread each) by default, or any running cluster by its scheduler
+address; a worker that dies mid-run has its run rescheduled by Dask on another worker.
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import logging
+import math
+import os
+import time
+import uuid
+
+from mjauv.errors import MjauvError
+
+# workers run single-threaded numerics: one run per core, no oversubscription
+WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+class WorkerMismatch(Exception):
+    """A worker runs another mjauv, MuJoCo or plugin build than the campaign."""
+
+
+@functools.cache
+def identity() -> dict:
+    """What must match between the campaign and every worker: versions and the plugin's
+    build (a hash of the compiled library)."""
+    import mujoco
+
+    import mjauv
+    from mjauv import _plugin
+    with open(_plugin.library_path(), "rb") as f:
+        plugin = hashlib.sha256(f.read()).hexdigest()[:16]
+    return {"mjauv": mjauv.__version__, "mujoco": mujoco.__version__, "plugin": plugin}
+
+
+def describe_identity(ident: dict) -> str:
+    return f"mjauv {ident['mjauv']}, mujoco {ident['mujoco']}, plugin build {ident['plugin']}"
+
+
+def execute_run(task: dict) -> dict:
+    """Simulate one run and return its row (see mjauv.campaign.results.frame).
+
+    ``task``: ``row`` (run id, cell, replicate, seed, axis values, draws), ``scenario``
+    (file layout), ``path`` (the scenario file it derives from), ``identity``.  A run that
+    raises or diverges is a row with its status and message; only a mismatched worker
+    raises (WorkerMismatch)."""
+    mine = identity()
+    if task["identity"] != mine:
+        raise WorkerMismatch(f"a worker runs {describe_identity(mine)}; the campaign runs "
+                             f"{describe_identity(task['identity'])}: results would not be "
+                             "comparable")
+    from mjauv.scenario import scenario_from_dict
+    from mjauv.simulation import Simulation
+    row = dict(task["row"])
+    wall = time.perf_counter()
+    try:
+        scenario = scenario_from_dict(task["scenario"], path=task["path"])
+        result = Simulation(scenario).run()
+    except Exception as exc:       # the run is a row; the campaign goes on
+        text = str(exc) if isinstance(exc, MjauvError) else f"{type(exc).__name__}: {exc}"
+        row.update(status="error", message=" ".join(text.split()), passed=False,
+                   wall_time_s=time.perf_counter() - wall)
+        return row
+    row.update(_summary_columns(result.summary))
+    if result.diverged:
+        d = result.summary.get("diverged", {})
+        row.update(status="diverged", message=f"diverged at t = {d.get('t', float('nan')):.2f}"
+                   f" s: vehicles {', '.join(map(str, d.get('vehicles', [])))}", passed=False)
+    elif result.passed:
+        row.update(status="ok", message=None, passed=True)
+    else:
+        failed = [k for k, e in result.summary["expectations"].items() if not e["passed"]]
+        row.update(status="expect_failed", message="failed: " + ", ".join(failed),
+                   passed=False)
+    row["wall_time_s"] = time.perf_counter() - wall
+    return row
+
+
+def _summary_columns(summary: dict) -> dict:
+    out = {}
+    for k, v in summary["metrics"].items():
+        if v is None or isinstance(v, (int, float)) and not isinstance(v, bool):
+            out[f"metric.{k}"] = math.nan if v is None else float(v)
+        elif isinstance(v, bool):
+            out[f"metric.{k}"] = float(v)
+    for k, e in summary["expectations"].items():
+        out[f"expect.{k}"] = bool(e["passed"])
+    ch = summary["channel"]
+    out["channel.sent"] = int(ch["sent"])
+    out["channel.delivered"] = int(ch["delivered"])
+    out["channel.dropped"] = int(sum(ch["dropped"].values()))
+    return out
+
+
+# --------------------------------------------------------------------------- engines
+def run_serial(tasks, on_row):
+    """Each task in this process, in order."""
+    for task in tasks:
+        on_row(execute_run(task))
+
+
+class DaskEngine:
+    """A Dask client: its own LocalCluster (``workers`` processes) or a running cluster's
+    scheduler at ``scheduler``, or a ``client`` given by the caller (left open)."""
+
+    def __init__(self, workers=None, scheduler=None, client=None):
+        self._cluster = None
+        self._own_client = client is None
+        if client is not None:
+            self.client = client
+            return
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:                                   # pragma: no cover
+            raise MjauvError("campaigns run on Dask: pip install 'dask[distributed]'") from None
+        if scheduler is not None:
+            try:
+                self.client = Client(scheduler, timeout="20s")
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise MjauvError(f"--scheduler: cannot reach a Dask scheduler at "
+                                 f"{scheduler!r}: {' '.join(str(exc).split())}") from None
+        else:
+            n = workers or os.cpu_count() or 1
+            self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                         dashboard_address=":0", silence_logs=logging.ERROR,
+                                         env=WORKER_ENV)
+            self.client = Client(self._cluster)
+
+    def check_workers(self, expected: dict) -> int:
+        """Refuse workers that run other versions (one line); the number of workers."""
+        seen = self.client.run(identity)
+        for address, ident in sorted(seen.items()):
+            if ident != expected:
+                raise MjauvError(f"worker {address} runs {describe_identity(ident)}; this "
+                                 f"campaign runs {describe_identity(expected)}: install the "
+                                 "same mjauv wheel on every worker")
+        return len(seen)
+
+    def run(self, tasks, on_row, on_lost=None):
+        """Submit every task; ``on_row(row)`` as each finishes, in completion order."""
+        from distributed import as_completed
+        token = uuid.uuid4().hex[:8]
+        futures = {}
+        for task in tasks:
+            f = self.client.submit(execute_run, task, key=f"mjauv-run-{task['row']['run_id']}"
+                                   f"-{token}", pure=False)
+            futures[f.key] = (f, task)
+        try:
+            for f in as_completed([f for f, _ in futures.values()]):
+                task = futures[f.key][1]
+                try:
+                    row = f.result()
+                except WorkerMismatch as exc:
+                    raise MjauvError(str(exc)) from None
+                except Exception as exc:      # e.g. KilledWorker: it died on every try
+                    row = dict(task["row"], status="error", passed=False, wall_time_s=math.nan,
+                               message=" ".join(f"{type(exc).__name__}: {exc}".split()))
+                on_row(row)
+                f.release()
+        finally:
+            pending = [f for f, _ in futures.values() if not f.done()]
+            if pending:
+                self.client.cancel(pending)
+
+    def close(self):
+        if self._own_client:
+            self.client.close()
+            if self._cluster is not None:
+                self._cluster.close()
