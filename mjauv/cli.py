@@ -526,6 +526,9 @@ def _synthesize(args) -> int:
     print(f"paper's Lemma 2 as printed: {'feasible' if pl['feasible'] else 'INFEASIBLE'} "
           f"({pl['solver']}: {pl['status']}); its (z~, phi1) block has det "
           f"{pl['block_determinant']:.4g} < 0 for any Psi1, k_w")
+    if pl["margin"] is not None:
+        print(f"  largest t in Omega <= -t I (trace Psi1 = 1): {pl['margin']:.4g} "
+              f"(bound {pl['margin_bound']:.4g}; feasible needs t > 0)")
     syn = rep["synthesized"]
     if syn is None:
         print(f"synthesis: INFEASIBLE: {rep['reason']}")

@@ -20,8 +20,13 @@ def slots(leader_position, path_yaw, offsets):
                      leader_position[:, None, 2] + dz], axis=-1)
 
 
+DEFAULT_SETTLING_BAND = 1.33   # m, one REMUS 100 hull length: the band when a scenario sets none
+
+
 def settling_time(t, error, band):
-    """First time after which ``error`` stays at or below ``band``; nan if never."""
+    """First time after which ``error`` stays at or below ``band``; nan if never (the error
+    ends outside the band).  The band is fixed in advance, never taken from the run itself:
+    a run whose error grows must not look settled."""
     above = np.nonzero(error > band)[0]
     if len(above) == 0:
         return float(t[0])
@@ -106,7 +111,7 @@ def observer(t, estimate, truth, band=None, final_window=5.0):
 
     estimate (K, n, 3), NaN for a vehicle (or a row) without one; truth (K, 3), the true
     leader position.  ``settling`` per estimating vehicle: first time after which its error
-    stays within ``band`` (default: the fleet's final error); the fleet's is the latest.
+    stays within ``band`` (default: DEFAULT_SETTLING_BAND); the fleet's is the latest.
     """
     err = np.linalg.norm(estimate - truth[:, None], axis=-1)               # (K, n)
     has = np.isfinite(err).any(axis=0)
@@ -116,7 +121,7 @@ def observer(t, estimate, truth, band=None, final_window=5.0):
     t, e = t[rows], err[rows][:, has]
     final = t >= t[-1] - final_window
     per_final = e[final].max(axis=0)
-    band = float(per_final.max()) if band is None else band
+    band = DEFAULT_SETTLING_BAND if band is None else float(band)
     per_settling = np.array([settling_time(t, e[:, j], band) for j in range(e.shape[1])])
     out = {"observer_error": err, "estimating": np.nonzero(has)[0],
            "observer_error_final": float(per_final.max()), "observer_band": band,
@@ -151,7 +156,8 @@ def compute(t, positions, leader_position, path_yaw, offsets, followers, command
     vehicle or the virtual reference); path_yaw (K,); offsets (n, 3); followers: index
     array; commands (K, n, m) actuator commands; limits (m,) or, per vehicle, (n, m)
     their magnitudes.
-    ``final`` values are the largest over the last ``final_window`` seconds.
+    ``final`` values are the largest over the last ``final_window`` seconds;
+    ``settling_band`` (m) defaults to DEFAULT_SETTLING_BAND.
     """
     out = {}
     final = t >= t[-1] - final_window
@@ -164,7 +170,8 @@ def compute(t, positions, leader_position, path_yaw, offsets, followers, command
         out["formation_error_final"] = float(fleet[final].max())
         out["formation_error_max"] = float(fleet.max())
         out["formation_iae"] = float(integral(t, fleet))
-        band = settling_band if settling_band is not None else out["formation_error_final"]
+        band = DEFAULT_SETTLING_BAND if settling_band is None else float(settling_band)
+        out["settling_band"] = band
         ts = settling_time(t, fleet, band)
         out["settling_time"] = ts
         after = t >= ts if np.isfinite(ts) else np.zeros_like(t, bool)

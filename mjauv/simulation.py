@@ -583,9 +583,8 @@ class Simulation:
         met["saturation_time_max"] = float(np.max(met["saturation_time"])) if self.n else 0.0
         summary_metrics = {k: _plain(v) for k, v in met.items()
                            if not isinstance(v, np.ndarray)}
-        band = ex.settling_band if ex.settling_band is not None else ex.formation_error_final
-        if band is not None:
-            summary_metrics["settling_band"] = float(band)
+        # settling_band: the band settling_time used (metrics.compute: the scenario's, else
+        # metrics.DEFAULT_SETTLING_BAND), in summary_metrics with the other metrics
         expectations = self._expectations(summary_metrics)
         passed = self.diverged is None and all(e["passed"] for e in expectations.values())
         sim_time = float(s["t"][-1])

@@ -18,7 +18,8 @@ Its Lyapunov function V = 1/2 p_e^T M^-1 p_e + 1/2 z~^T z~ gives V' with no z~^2
 S = [[-d1 d2, (d1 + d2)/2], [(d1 + d2)/2, -1]], whose determinant -(d2 - d1)^2/4 is
 negative for any sector with d1 != d2: Omega has a positive eigenvalue for every k_w,
 Psi1 > 0 and eps >= 0.  Theorem 1's matrix contains the same block.  :func:`paper_lemma2`
-sets the LMI up as printed (our reading of the garbled text) and lets the solver say so.
+sets the LMI up as printed (our reading of the garbled text) and has the solver find the
+largest t in Omega <= -t I with trace Psi1 = 1: -0.032 for the sector [0.1, 0.8].
 
 The choice made here (:func:`certify`): a full quadratic Lyapunov function V = x^T P x of
 x = (Y^T e, W^T z~) (Y, W orthonormal bases of range B, range B^T: the formation
@@ -146,17 +147,26 @@ def _basis(X, tol=1e-9):
 # --------------------------------------------------------------------------- paper's LMI
 def paper_lemma2(B=PAPER_INCIDENCE, sector=PAPER_SECTOR, damping=(1.0, 1.0, 1.0),
                  d_z=1.0) -> dict:
-    """The paper's Lemma 2 LMI as printed (eq. 25-26, our reading), solved by cvxpy.
+    """The paper's Lemma 2 LMI as printed (eq. 25-26, our reading), and how far it is from
+    feasible.
 
-    Variables k_w >= 0, Psi1 (3 x 3, > 0), eps >= 1e-6; x~1 = (dV/dp_e, z~, phi1) stacked
-    DOF-major, phi1 = z~ - phi(z~) in the sector [d1, d2] = [1 - s2, 1 - s1] (eq. 24):
+    Variables k_w >= 0, Psi1 (3 x 3, symmetric, >= 0), eps >= 0; x~1 = (dV/dp_e, z~, phi1)
+    stacked DOF-major, phi1 = z~ - phi(z~) in the sector [d1, d2] = [1 - s2, 1 - s1]
+    (eq. 24):
 
         Omega = [[-(R (x) I_N + R_v) + eps I, 0, 1/2 k_w (I_n (x) B)],
                  [0, -(Psi1 d1 d2) (x) I_M + eps I, 1/2 (d1 + d2) Psi1 (x) I_M],
-                 [*, *, -Psi1 (x) I_M]]  <=  0,
+                 [*, *, -Psi1 (x) I_M]]  <  0,
 
-    R = diag(damping), R_v = k_w d_z (I_n (x) B B^T) (eq. 14).  Returns the solver status
-    and the (z~, phi1) block's determinant factor -(d2 - d1)^2/4 (< 0: infeasible)."""
+    R = diag(damping), R_v = k_w d_z (I_n (x) B B^T) (eq. 14).  The solver maximises the
+    margin t in Omega <= -t I with the multiplier's scale fixed, trace Psi1 = 1 (the
+    (z~, phi1) block is linear in Psi1 and eps with no constant term, so without a scale
+    the margin only tends to 0 from below as Psi1 -> 0: a first-order solver then calls a
+    +1e-7 eigenvalue "optimal").  Feasible iff the margin is > 0.  Independently of the
+    solver, that block is S (x) Psi1 (x) I_M + eps (.) with S = [[-d1 d2, (d1 + d2)/2],
+    [(d1 + d2)/2, -1]], det S = -(d2 - d1)^2/4 < 0: its largest eigenvalue is at least
+    lambda_max(S) lambda_max(Psi1) >= lambda_max(S) / 3, so the margin is at most
+    -lambda_max(S) / 3 (``margin_bound``; -0.032 for the paper's sector [0.1, 0.8])."""
     cp = _cvxpy()
     B = incidence(B)
     s1, s2 = _sector(sector)
@@ -165,7 +175,8 @@ def paper_lemma2(B=PAPER_INCIDENCE, sector=PAPER_SECTOR, damping=(1.0, 1.0, 1.0)
     n = 3
     k = cp.Variable(nonneg=True)
     Psi = cp.Variable((n, n), symmetric=True)
-    eps = cp.Variable()
+    eps = cp.Variable(nonneg=True)
+    t = cp.Variable()
     In, IM, IN = np.eye(n), np.eye(M), np.eye(N)
     R = np.kron(np.diag(np.asarray(damping, float)), IN)
     Rv = d_z * np.kron(In, B @ B.T)
@@ -176,17 +187,25 @@ def paper_lemma2(B=PAPER_INCIDENCE, sector=PAPER_SECTOR, damping=(1.0, 1.0, 1.0)
          0.5 * (d1 + d2) * cp.kron(Psi, IM)],
         [0.5 * k * B1.T, 0.5 * (d1 + d2) * cp.kron(Psi, IM), -cp.kron(Psi, IM)]])
     Omega = 0.5 * (Omega + Omega.T)
-    prob = cp.Problem(cp.Minimize(0), [Omega << 0, Psi >> 1e-6 * In, eps >= 1e-6])
+    dim = n * (N + 2 * M)
+    prob = cp.Problem(cp.Maximize(t), [Omega << -t * np.eye(dim), Psi >> 0,
+                                       cp.trace(Psi) == 1])
     try:
         prob.solve(**_solver(cp))
     except cp.error.SolverError:
-        prob.solve(solver="SCS")            # Clarabel gives up on this one; SCS answers
-    # a first-order solver's "optimal" within its tolerance is checked with numpy
-    omega_max = (float(np.linalg.eigvalsh(Omega.value).max())
-                 if prob.status in ("optimal", "optimal_inaccurate") else None)
+        prob.solve(solver="SCS")
     S = np.array([[-d1 * d2, (d1 + d2) / 2], [(d1 + d2) / 2, -1.0]])
-    return {"status": prob.status, "feasible": omega_max is not None and omega_max < 0,
+    bound = -float(np.linalg.eigvalsh(S).max()) / n
+    solved = prob.status in ("optimal", "optimal_inaccurate")
+    # the margin is re-evaluated with numpy at the solver's point (not cvxpy's t)
+    omega_max = float(np.linalg.eigvalsh(Omega.value).max()) if solved else None
+    return {"status": prob.status, "feasible": omega_max is not None and -omega_max > 0,
+            "margin": None if omega_max is None else -omega_max,
+            "margin_bound": bound, "margin_normalisation": "trace Psi1 = 1",
             "omega_max_eig": omega_max, "solver": prob.solver_stats.solver_name,
+            "at": (None if not solved else
+                   {"k_w": float(k.value), "eps": float(eps.value),
+                    "Psi1": np.asarray(Psi.value).tolist()}),
             "phi1_sector": [d1, d2],
             "block_determinant": float(np.linalg.det(S)),          # -(d2 - d1)^2 / 4
             "block_eigenvalues": np.linalg.eigvalsh(S).tolist()}   # one > 0: infeasible

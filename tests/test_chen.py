@@ -51,6 +51,21 @@ def test_every_follower_estimates_the_leader_and_tracks_its_slot(smc):
     assert r.passed, r.summary["expectations"]
 
 
+@pytest.mark.slow
+def test_the_observer_does_not_converge_in_finite_time_on_the_hull(smc):
+    """Eq. 9 promises finite-time convergence (paper: exact after 0.8 s).  Here every
+    estimate stays within 0.33 m of the leader from 1.9-2.4 s, but within 0.1 m only
+    from 271-293 s of the 300 s run, and never within 0.05 m: the sgn term's chatter over
+    delayed hops (docs/paper_vs_testbed.md gives the times per vehicle)."""
+    s = smc.series
+    t, e = s["t"][:-1], s["observer_error"][:-1]
+    for j in range(4):
+        assert settling_time(t, e[:, j], 0.33) < 3.0
+        assert not settling_time(t, e[:, j], 0.1) < 250.0        # late, or never (nan)
+        assert np.isnan(settling_time(t, e[:, j], 0.05))
+        assert e[t > 60.0, j].min() < 0.05                        # it passes through it
+
+
 def test_the_adaptive_law_without_adaptation_is_eq_18():
     """k1..k4 = 0 with the nominal terms: the estimates stay at the nominal model and the
     commands are eq. 18's."""

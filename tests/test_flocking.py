@@ -123,12 +123,25 @@ def test_constant_rudder_and_speed_on_the_circle(flock):
     assert np.all(np.abs(np.mean(speed, axis=0) - 1.4) < 0.05)
 
 
-def test_the_papers_output_loses_the_circle_on_the_hull():
-    """With the CB as the output (output_lead = 0, as published) the rudder's side force
-    drives the yaw unstable: the leader leaves the circle.  The 3 m lead point holds it."""
-    paper = run(_with_gains(FLOCK, duration=60.0, output_lead=0.0))
-    lead = run(_with_gains(FLOCK, duration=60.0))
+def _circle_distance(result, radius=20.0):
+    """The leader's distance from its 20 m circle (centre at the origin), m, per sample:
+    not ``tracking_error``, which is the distance from its moving reference point."""
+    return np.abs(np.linalg.norm(result.series["position"][:, 0, :2], axis=1) - radius)
+
+
+def test_the_papers_output_and_lambda_lose_the_circle_on_the_hull():
+    """With the CB as the output (output_lead = 0) and lambda = 40, as published, the
+    rudder's side force drives the yaw unstable: after 60 s the leader is 30 m from the
+    circle (71 m from its reference point).  The 1.5 m lead point with lambda = 0.5 (the
+    scaled file) holds the circle."""
+    scaled = _with_gains(FLOCK, duration=60.0)
+    assert scaled.controller.gains["output_lead"] == 1.5
+    assert scaled.controller.gains["lambda"] == 0.5
+    paper = run(_with_gains(FLOCK, duration=60.0, output_lead=0.0, **{"lambda": 40.0}))
+    lead = run(scaled)
+    assert _circle_distance(paper)[-1] > 10.0
     assert paper.summary["metrics"]["tracking_error_final"] > 10.0
+    assert _circle_distance(lead)[-1] < 0.67
     assert lead.summary["metrics"]["tracking_error_final"] < 0.67
 
 

@@ -14,7 +14,8 @@ the water velocity from the DVL):
     tau = M J^T [ -beta sig^alpha2(S) - gamma sgn(S) + p_hat''
                   - lambda alpha1 |eps|^(alpha1-1) o (p' - p_hat') ] + C v + D|v|v + g,
 
-as a body force for the thrust allocator of remus100_hover, with the attitude held at a
+(|eps| floored at EPS_FLOOR = 1e-3 m per component, where the power is singular), as a
+body force for the thrust allocator of remus100_hover, with the attitude held at a
 fixed orientation by a separate PD moment (the paper fixes the attitude; roll stays
 passive here, so the fixed roll is 0).  sgn is used as published; ``boundary_layer`` > 0
 replaces it by sat(S / boundary_layer) (an option, recorded in the gains).  p_hat'' is
@@ -52,6 +53,14 @@ from mjauv import frames
 from mjauv.controllers import Command, Controller, Observation, register
 from mjauv.errors import MjauvError
 from mjauv.reference import ReferenceModel
+
+# Floor on |eps| (m, per component) in eq. 18's lambda alpha1 |eps|^(alpha1 - 1) eps' term:
+# with alpha1 < 1 the power is singular at eps = 0 (the paper does not say what happens
+# there), so |eps| is taken as at least 1e-3 m, which caps the factor at
+# 1e-3^(alpha1 - 1): 1.41 for alpha1 = 0.95 (Example 1), 2.0 for 0.9 (Example 2).  A
+# choice of the testbed, not the paper's; measured effect of 1e-6 m instead in
+# docs/paper_vs_testbed.md (Chen): changes of the size of the sgn chatter's.
+EPS_FLOOR = 1e-3
 
 
 def _sig(x, a):
@@ -133,7 +142,7 @@ class ChenSMC(Controller):
         S = eps_dot + lam * _sig(eps, g["alpha1"])
         switch = (np.sign(S) if g["boundary_layer"] <= 0
                   else np.clip(S / g["boundary_layer"], -1.0, 1.0))
-        abs_eps = np.maximum(np.abs(eps), 1e-3)
+        abs_eps = np.maximum(np.abs(eps), EPS_FLOOR)          # the floor: see EPS_FLOOR
         a_world = (-g["beta"] * _sig(S, g["alpha2"]) - g["gamma"] * switch + self.p_hat_ddot
                    - lam * g["alpha1"] * abs_eps ** (g["alpha1"] - 1) * eps_dot)
         # body force: M J^T a + C v + D|v|v + g  (FRD; the model's passive force has the
