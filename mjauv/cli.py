@@ -1,6 +1,9 @@
 """The ``mjauv`` command line.
 
-Exit codes: 0 success, 1 a run failed (diverged), 2 bad input (one line on stderr).
+Exit codes: 0 success, 1 a run failed (diverged) or an output could not be written, 2 bad
+input (one line on stderr, before anything runs or is written), 130 interrupted (Ctrl-C),
+128 + the signal's number when stopped by SIGTERM (143) or SIGHUP (129); temporary files
+of outputs being written are removed in every case.
 """
 from __future__ import annotations
 
@@ -9,10 +12,12 @@ import csv
 import json
 import math
 import os
+import signal
 import sys
+import tempfile
 
 from mjauv import _resources
-from mjauv._atomic import atomic_path
+from mjauv._atomic import OutputError, atomic_path, remove_pending
 from mjauv.errors import MjauvError
 
 
@@ -58,6 +63,10 @@ def _maneuver_parser(sub):
     p.add_argument("--rrd", metavar="FILE", help="write a Rerun recording")
 
 
+MANEUVER_MAX_SECONDS = 86400.0      # a day of one hull: --duration, --approach, --hold
+SPIRAL_MAX_HOLDS = 400              # rudder angles a spiral holds (both branches)
+
+
 def _run_maneuver(args) -> int:
     from mjauv import maneuvers, recording
 
@@ -66,6 +75,18 @@ def _run_maneuver(args) -> int:
         if value is not None and (not math.isfinite(value) or (name != "rpm" and value < 0)):
             raise MjauvError(f"--{name.replace('_', '-')} must be a finite number"
                              + ("" if name == "rpm" else " >= 0") + f", got {value}")
+    for name in ("rudder_deg", "step_deg", "hold", "heading_deg", "stern_plane_deg",
+                 "current_direction_deg"):
+        value = getattr(args, name)
+        if value is not None and not math.isfinite(value):
+            raise MjauvError(f"--{name.replace('_', '-')} must be a finite number, got {value}")
+    for name in ("duration", "approach", "hold"):          # the work a maneuver may ask for
+        value = getattr(args, name)
+        if value is not None and value > MANEUVER_MAX_SECONDS:
+            raise MjauvError(f"--{name} must be at most {MANEUVER_MAX_SECONDS:g} s, got {value}")
+    for flag, target in (("--csv", args.csv), ("--rrd", args.rrd)):
+        _check_output_file(flag, target)
+    _check_collisions([("--csv", args.csv), ("--rrd", args.rrd)], None, [])
     common = dict(rpm=args.rpm, approach=args.approach, initial_speed=args.initial_speed,
                   current_speed=args.current_speed,
                   current_direction=math.radians(args.current_direction_deg),
@@ -89,6 +110,10 @@ def _run_maneuver(args) -> int:
                 and math.isfinite(args.hold) and args.hold > 0):
             raise MjauvError("spiral needs 0 < --step-deg <= --rudder-deg <= 13.6 and "
                              f"--hold > 0, got {args.step_deg}, {largest}, {args.hold}")
+        if 4 * largest / args.step_deg > SPIRAL_MAX_HOLDS:
+            raise MjauvError(f"--step-deg: {args.step_deg:g} deg up to {largest:g} deg is "
+                             f"{4 * largest / args.step_deg:.3g} holds, at most "
+                             f"{SPIRAL_MAX_HOLDS}; give a larger step")
         common.pop("duration", None)
         result = maneuvers.spiral(rudder_max=math.radians(largest),
                                   step=math.radians(args.step_deg), hold=args.hold, **common)
@@ -141,11 +166,17 @@ def _run_parsers(sub):
     p.add_argument("--series", metavar="NPZ", help="write the time series and summary (.npz)")
     p.add_argument("--plots", metavar="DIR", help="write PNG figures of the run here")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--trust-module", action="store_true",
+                   help="run a [controller] module from outside the scenario's folder (it "
+                        "is Python code: trust the file as a program)")
     q = sub.add_parser("plot", help="PNG figures of a saved series file (mjauv run --series)")
     q.add_argument("file", help="series .npz")
     q.add_argument("--out", metavar="DIR", default=None, help="folder (default <file>_plots)")
     v = sub.add_parser("validate", help="check a scenario or campaign file")
     v.add_argument("file")
+    v.add_argument("--trust-module", action="store_true",
+                   help="import the scenario's [controller] module (its Python code runs) "
+                        "to check the law, its gains and the first control period")
     sub.add_parser("list", help="bundled scenarios, controllers and vehicles")
     y = sub.add_parser("synthesize", help="LMI gain synthesis (needs mjauv[synth])")
     y.add_argument("law", choices=["pch-formation"])
@@ -312,20 +343,22 @@ def _run_scenario(args) -> int:
     from mjauv.scenario import load_scenario
 
     path = args.file or DEMO
+    _check_input(path)
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         raise MjauvError(f"--duration must be a number > 0, got {args.duration}")
     if args.seed is not None and args.seed < 0:
         raise MjauvError(f"--seed must be an integer >= 0, got {args.seed}")
     out = None if args.no_record else (
         args.out or os.path.splitext(os.path.basename(path))[0] + ".rrd")
-    # every output's folder is checked before the run: none or all of them get written
-    for flag, target in (("--out", out), ("--summary", args.summary),
-                         ("--series", args.series)):
+    # every output's place is checked before the run: none or all of them get written
+    outputs = [("--out", out), ("--summary", args.summary), ("--series", args.series)]
+    for flag, target in outputs:
         _check_output_file(flag, target)
-    if args.plots is not None and os.path.exists(args.plots) and not os.path.isdir(args.plots):
-        raise MjauvError(f"--plots: {args.plots} exists and is not a folder")
+    _check_output_folder("--plots", args.plots)
     # the override goes through the loader, whose checks over the run then cover it
-    scenario = load_scenario(path, duration=args.duration)
+    scenario = load_scenario(path, duration=args.duration,
+                             modules="any" if args.trust_module else "folder")
+    _check_collisions(outputs, args.plots, _inputs(path, scenario))
     sim = _build(path, scenario, args.seed)
     show = not args.quiet and sys.stderr.isatty()
     progress = _Progress()
@@ -348,14 +381,17 @@ def _run_scenario(args) -> int:
                            settling_band=(scenario.expect.settling_band
                                           or scenario.expect.formation_error_final))
     if args.summary:
+        from mjauv.simulation import json_ready
+        text = json.dumps(json_ready(result.summary), indent=2, default=_json_default,
+                          allow_nan=False)
         with atomic_path(args.summary) as tmp, open(tmp, "w") as f:
-            json.dump(result.summary, f, indent=2, default=_json_default, allow_nan=False)
+            f.write(text)
     _print_summary(result)
     return 0 if result.passed else 1
 
 
 def _check_output_file(flag, path):
-    """A file the run will write: its folder must exist and it must not be a folder."""
+    """A file the run will write: not a folder, and a file can be created beside it."""
     if path is None:
         return
     folder = os.path.dirname(os.path.abspath(path))
@@ -363,8 +399,84 @@ def _check_output_file(flag, path):
         raise MjauvError(f"{flag}: {path} is a folder, expected a file name")
     if not os.path.isdir(folder):
         raise MjauvError(f"{flag}: no such folder: {folder}")
-    if not os.access(folder, os.W_OK):
-        raise MjauvError(f"{flag}: cannot write into {folder}")
+    if os.path.exists(path) and not os.path.isfile(path):
+        raise MjauvError(f"{flag}: {path} exists and is not a regular file")
+    _probe(flag, folder)
+
+
+def _check_output_folder(flag, folder):
+    """A folder the run will write files into (created if missing, in an existing one)."""
+    if folder is None:
+        return
+    if os.path.exists(folder):
+        if not os.path.isdir(folder):
+            raise MjauvError(f"{flag}: {folder} exists and is not a folder")
+        _probe(flag, folder)
+        return
+    parent = os.path.dirname(os.path.abspath(folder))
+    if not os.path.isdir(parent):
+        raise MjauvError(f"{flag}: no such folder: {parent}")
+    _probe(flag, parent)
+
+
+def _probe(flag, folder):
+    """Create and remove a file in ``folder``: what permissions, a read-only file system
+    or a pseudo file system (/proc) allow, which os.access does not tell (nor as root)."""
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".mjauv-probe-", dir=folder)
+    except OSError as e:
+        raise MjauvError(f"{flag}: cannot write into {folder} ({e.strerror})") from None
+    os.close(fd)
+    os.remove(probe)
+
+
+def _check_input(path):
+    """A file given to read must be a regular file: a FIFO or a device never ends."""
+    import stat
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return                           # the loader says what is wrong, naming the file
+    if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+        raise MjauvError(f"{path}: not a regular file (a pipe or a device), expected a "
+                         "scenario or campaign file (.toml)")
+
+
+def _inputs(path, scenario) -> list:
+    """The files a run reads: the scenario, its controller module, a current's grid."""
+    files = [path]
+    if scenario.controller.module:
+        files.append(scenario.controller.module)
+    base = os.path.dirname(os.path.abspath(path))
+
+    def grids(cfg):
+        if isinstance(cfg, dict):
+            if isinstance(cfg.get("file"), str):
+                files.append(os.path.join(base, cfg["file"]))
+            for part in cfg.get("parts", ()) or ():
+                grids(part)
+    grids(scenario.environment.current)
+    return files
+
+
+def _check_collisions(outputs, plots, inputs):
+    """No two outputs on one path, and no output on an input (exit 2 before the run)."""
+    from mjauv.plots import FIGURES
+    seen = {}
+    named = [(flag, target) for flag, target in outputs if target is not None]
+    if plots is not None:
+        named += [("--plots", os.path.join(plots, name)) for name in FIGURES]
+    for flag, target in named:
+        real = os.path.realpath(target)
+        if real in seen:
+            raise MjauvError(f"{flag}: {target} is also the file of {seen[real]}; give each "
+                             "output its own path")
+        seen[real] = flag
+    for source in inputs:
+        real = os.path.realpath(source)
+        if real in seen:
+            raise MjauvError(f"{seen[real]}: {real} is an input of the run (it would be "
+                             "overwritten); give the output another path")
 
 
 def _json_default(x):
@@ -431,6 +543,7 @@ def _build(path, scenario, seed=None):
 def _validate(args) -> int:
     from mjauv.campaign.spec import is_campaign_file
     from mjauv.scenario import load_scenario
+    _check_input(args.file)
     if is_campaign_file(args.file):
         from mjauv.campaign import check_runs, load_campaign
         c = load_campaign(args.file)
@@ -438,7 +551,15 @@ def _validate(args) -> int:
         print(f"{args.file}: ok (campaign {c.name!r}: {_count(c.cells, 'cell')} x "
               f"{_count(c.runs, 'run')} = {_count(c.total_runs, 'run')})")
         return 0
-    sc = load_scenario(args.file)
+    sc = load_scenario(args.file, modules="any" if args.trust_module else "none")
+    if sc.controller.module and not args.trust_module:
+        # the module is code: not run here unless asked, so the law is not built either
+        from mjauv import world
+        _in_file(args.file, lambda: world.build(sc))     # MuJoCo compiles the world
+        print(f"{args.file}: ok ({len(sc.vehicles)} vehicles, controller "
+              f"{sc.controller.name} from {sc.controller.module}, not imported: "
+              f"--trust-module checks the law too, {sc.simulation.duration:g} s)")
+        return 0
     sim = _build(args.file, sc)      # controllers check their gains, MuJoCo compiles the world
     _in_file(args.file, sim.step_control)   # one period: payloads, first commands
     print(f"{args.file}: ok ({len(sc.vehicles)} vehicles, controller {sc.controller.name}, "
@@ -557,6 +678,7 @@ def main(argv=None) -> int:
     _campaign_parser(sub)
     _maneuver_parser(sub)
     args = parser.parse_args(argv)
+    previous = _catch_signals()
     try:
         code = _dispatch(args)
         sys.stdout.flush()                  # inside the try: a closed pipe is caught here
@@ -564,6 +686,17 @@ def main(argv=None) -> int:
     except MjauvError as e:
         sys.stderr.write(f"mjauv: error: {e}\n")
         return 2
+    except OutputError as e:                # an output could not be written: the run is lost
+        sys.stderr.write(f"mjauv: error: {e}\n")
+        return 1
+    except KeyboardInterrupt:
+        remove_pending()
+        sys.stderr.write("\nmjauv: interrupted\n")
+        return 130
+    except _Stopped as e:
+        remove_pending()
+        sys.stderr.write(f"\nmjauv: stopped by {signal.Signals(e.signum).name}\n")
+        return 128 + e.signum
     except FloatingPointError as e:
         sys.stderr.write(f"mjauv: {e}\n")
         return 1
@@ -572,6 +705,36 @@ def main(argv=None) -> int:
         # docs advise, pointing stdout at devnull so the exit's own flush cannot fail
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
+    finally:
+        remove_pending()
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+class _Stopped(BaseException):
+    """SIGTERM or SIGHUP: raised in the main thread so that every ``finally`` (and the
+    atomic writes' clean-up) runs, as for Ctrl-C's KeyboardInterrupt."""
+
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _on_signal(signum, frame):
+    raise _Stopped(signum)
+
+
+def _catch_signals() -> dict:
+    """SIGTERM and SIGHUP raise _Stopped (main thread only); returns the old handlers."""
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    previous = {}
+    for name in ("SIGTERM", "SIGHUP"):
+        signum = getattr(signal, name, None)
+        if signum is not None:
+            previous[signum] = signal.signal(signum, _on_signal)
+    return previous
 
 
 def _dispatch(args) -> int:

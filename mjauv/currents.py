@@ -282,6 +282,35 @@ def _grid_arrays(x, y, z, u, v, w, t=None) -> dict:
     return out
 
 
+MAX_GRID_BYTES = 2**30     # a grid file's arrays, as the archive declares them
+
+
+def _check_grid_file(path: Path) -> None:
+    """A regular file whose archive declares at most MAX_GRID_BYTES of arrays (a small
+    compressed file can expand to gigabytes); checked before numpy reads it."""
+    import stat
+    try:
+        info = path.stat()
+    except FileNotFoundError:
+        raise MjauvError(f"file: no such file {str(path)!r} (expected a .npz grid)") from None
+    except OSError as e:
+        raise MjauvError(f"file: cannot read {str(path)!r} ({e.strerror})") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise MjauvError(f"file: {str(path)!r} is not a regular file (expected a .npz grid)")
+    if info.st_size > MAX_GRID_BYTES:
+        raise MjauvError(f"file: {str(path)!r} is {info.st_size} bytes, at most "
+                         f"{MAX_GRID_BYTES}")
+    if zipfile.is_zipfile(path):
+        try:
+            with zipfile.ZipFile(path) as z:
+                declared = sum(i.file_size for i in z.infolist())
+        except (OSError, zipfile.BadZipFile) as e:
+            raise MjauvError(f"file: cannot read {str(path)!r} as a .npz grid ({e})") from None
+        if declared > MAX_GRID_BYTES:
+            raise MjauvError(f"file: {str(path)!r} expands to {declared} bytes, at most "
+                             f"{MAX_GRID_BYTES}")
+
+
 class GridCurrent(CurrentField):
     """Gridded velocity, trilinear in x, y, z (and linear in time with a time axis ``t``).
 
@@ -314,6 +343,7 @@ class GridCurrent(CurrentField):
     def load(cls, file, time_scale=1.0) -> GridCurrent:
         """Read a grid written by ``write_grid``; MjauvError naming the file and the array."""
         path = Path(file)
+        _check_grid_file(path)
         try:
             data = np.load(path, allow_pickle=False)
         except FileNotFoundError:

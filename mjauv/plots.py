@@ -59,7 +59,7 @@ import zipfile
 
 import numpy as np
 
-from mjauv._atomic import atomic_path
+from mjauv._atomic import OutputError, atomic_path
 from mjauv.errors import MjauvError
 
 FORMAT_VERSION = 1
@@ -101,8 +101,10 @@ def save_series(result, path) -> None:
     try:
         with atomic_path(path) as tmp, open(tmp, "wb") as f:
             np.savez_compressed(f, **arrays)
+    except OutputError:
+        raise
     except OSError as e:
-        raise MjauvError(f"{path}: cannot write the series file ({e.strerror})") from None
+        raise OutputError(f"{path}: cannot write the series file ({e.strerror})") from None
 
 
 def load_series(path) -> tuple[dict, dict]:
@@ -127,6 +129,8 @@ def load_series(path) -> tuple[dict, dict]:
     except (OSError, ValueError, EOFError, KeyError, IndexError, TypeError,
             zipfile.BadZipFile) as e:
         reason = (str(e).splitlines() or [type(e).__name__])[0]
+        if "pickle" in reason:       # numpy's advice for any non-.npz file: not ours to give
+            reason = "not a numpy .npz file"
         raise MjauvError(f"{path}: not an mjauv series file ({reason})") from None
     if not isinstance(summary, dict):
         raise MjauvError(f"{path}: not an mjauv series file (summary_json is not an object)")
@@ -206,7 +210,7 @@ def plot_run(series, summary, out_dir, *, settling_band=None) -> list[str]:
     try:
         os.makedirs(out_dir, exist_ok=True)
     except OSError as e:
-        raise MjauvError(f"{out_dir}: cannot create the figure folder ({e.strerror})") from None
+        raise OutputError(f"{out_dir}: cannot create the figure folder ({e.strerror})") from None
     drawers = {"trajectories.png": _trajectories, "positions.png": _positions,
                "attitudes.png": _attitudes,
                "errors.png": lambda fig, r: _errors(fig, r, settling_band),

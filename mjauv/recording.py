@@ -11,20 +11,50 @@ import numpy as np
 import pyarrow as pa
 import rerun as rr
 
-from mjauv._atomic import atomic_path
+from mjauv._atomic import OutputError, atomic_path
+
+FLUSH_TIMEOUT = 120.0    # s: the encoder's flush, bounded (rerun's own default waits forever)
 
 
 @contextmanager
 def recording(path: str, application_id: str = "mjauv"):
-    """A RecordingStream saving to ``path``; the file is moved into place on success."""
-    with atomic_path(path, suffix=".rrd") as tmp:
-        rec = rr.RecordingStream(application_id)
+    """A RecordingStream whose data goes to ``path``; the file is moved into place when
+    it is written and reads back whole (:func:`check_rrd`), else the previous file stays.
+
+    The stream is encoded in memory (``binary_stream``) and written by Python, not by
+    rerun's file sink: that sink's writer thread reports a full disk only as a log line
+    (the file then lacks its footer) or dies, after which ``flush`` and ``disconnect``
+    wait forever.  Here a write error is an OSError and the flush has a timeout."""
+    rec = rr.RecordingStream(application_id)
+    stream = rec.binary_stream()
+    with atomic_path(path, suffix=".rrd", verify=check_rrd) as tmp:
         try:
-            rec.save(tmp)
             yield rec
-            rec.flush()
+            try:
+                data = stream.read(flush=True, flush_timeout_sec=FLUSH_TIMEOUT)
+            except RuntimeError as e:          # the flush timed out
+                raise OutputError(f"{path}: the recording's encoder did not finish within "
+                                  f"{FLUSH_TIMEOUT:g} s ({e})") from None
         finally:
             rec.disconnect()
+        rest = stream.read(flush=False)
+        with open(tmp, "wb") as f:
+            f.write(data or b"")
+            f.write(rest or b"")
+
+
+def check_rrd(path: str) -> None:
+    """Raise unless ``path`` is a whole .rrd: rerun's reader finds its footer (manifest)
+    and one recording in it."""
+    import warnings
+
+    import rerun.chunk as rrc
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")        # "no footer" is an error here, not a warning
+        reader = rrc.RrdReader(path)
+        if not reader.recordings():
+            raise ValueError("no recording in it")
+        reader.store()                           # needs the footer: a cut file has none
 
 
 def send_scalars(rec: rr.RecordingStream, entity: str, t, values) -> None:

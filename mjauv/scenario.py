@@ -47,6 +47,14 @@ DIRECTIONS = ("ccw", "cw")
 OFFSET_FRAMES = ("path", "world")
 DEFAULT_CONTROLLER = "leader_follower_los"
 PERIOD_TOLERANCE = 1e-9  # s: control period vs whole number of physics steps
+# bounds on the work and memory a file may ask for, checked at load (not part way through)
+MIN_TIMESTEP = 1e-6      # s
+MAX_TOML_BYTES = 10 * 2**20   # a scenario (or campaign) file
+MAX_PERIODS = 10**8      # control periods in a run (each a row of every buffer)
+MAX_LANES = 10**5        # lawnmower lanes
+MAX_MESSAGE_SIZE = 10**9  # bytes
+MAX_SWATH_SAMPLES = 5 * 10**7   # coverage: trajectory samples at the swath's spacing
+FLEET_SPEED_BOUND = 3.0  # m/s: no hull goes faster (REMUS 100 tops out near 2.5 m/s)
 
 _NAME = re.compile(r"[A-Za-z0-9_-]+")
 
@@ -138,8 +146,8 @@ class ControllerConfig:
     gains: dict = field(default_factory=dict)
     overrides: dict = field(default_factory=dict)   # vehicle name -> gains dict
     ground_truth: bool = False          # the controller reads true state
-    module: str | None = None           # one's own controllers: a .py file (absolute) or
-                                        # a dotted module name, imported at load
+    module: str | None = None           # one's own controllers: a .py file (absolute),
+                                        # imported at load unless modules="none"
 
 
 @dataclass(frozen=True)
@@ -194,15 +202,26 @@ class Scenario:
 
 
 # --------------------------------------------------------------------------- entry points
-def load_scenario(path, duration: float | None = None) -> Scenario:
+MODULE_POLICIES = ("folder", "any", "none")
+
+
+def load_scenario(path, duration: float | None = None, *, modules: str = "folder") -> Scenario:
     """Read and validate a scenario TOML file (see docs/scenarios.md).
 
     ``duration`` (s) replaces the file's ``simulation.duration`` before validation, so the
-    checks over the run (delay expressions, the reference's depth) cover the new length."""
+    checks over the run (delay expressions, the reference's depth) cover the new length.
+
+    ``modules``: what a ``[controller] module`` (Python code: the file is then a program)
+    may do.  "folder" (the default) imports it only from the scenario's own folder (or a
+    folder below it); "any" from anywhere (``mjauv run --trust-module``); "none" imports
+    nothing (``mjauv validate``): the file must exist, and the law's name and gains are
+    left unchecked when the module would register them."""
+    if modules not in MODULE_POLICIES:
+        raise ValueError(f"modules must be one of {MODULE_POLICIES}, got {modules!r}")
     shown = str(path)
     p = Path(path)
     data = read_toml(p, shown, "scenario")
-    scenario = _build(data, shown, str(p.resolve()), p.stem)
+    scenario = _build(data, shown, str(p.resolve()), p.stem, modules=modules)
     if duration is None:
         return scenario
     # again with the new duration: the checks over the run see it; the [expect] times
@@ -211,27 +230,43 @@ def load_scenario(path, duration: float | None = None) -> Scenario:
     data = {**data, "simulation": {**(sim if isinstance(sim, dict) else {}),
                                    "duration": duration}}
     return _build(data, shown, str(p.resolve()), p.stem,
-                  expect_horizon=max(float(duration), scenario.simulation.duration))
+                  expect_horizon=max(float(duration), scenario.simulation.duration),
+                  modules=modules)
 
 
-def scenario_from_dict(data: dict, path="<dict>") -> Scenario:
+def scenario_from_dict(data: dict, path="<dict>", *, modules: str = "any") -> Scenario:
     """Validate a scenario given as nested dicts in the TOML layout.
 
     ``path`` only names the source in messages and in ``Scenario.path``.  ``data`` is not
     modified and nothing in the Scenario aliases it.  Besides what TOML can hold, tuples,
     numpy arrays and numpy scalars are accepted, and ``communication.extra_delay`` may be
-    a Python function of t (used as it is).
+    a Python function of t (used as it is).  ``modules`` as for :func:`load_scenario`, but
+    "any" by default: the caller is Python code already.
     """
+    if modules not in MODULE_POLICIES:
+        raise ValueError(f"modules must be one of {MODULE_POLICIES}, got {modules!r}")
     path = str(path)
     stem = "scenario" if path == "<dict>" else Path(path).stem
-    return _build(data, path, path, stem)
+    return _build(data, path, path, stem, modules=modules)
 
 
 def read_toml(path: Path, shown: str, what: str) -> dict:
     """A TOML file's tables (a UTF-8 byte-order mark is allowed), or one MjauvError line
-    naming the file (``shown``) and what it should be (``what``: "scenario", ...)."""
+    naming the file (``shown``) and what it should be (``what``: "scenario", ...).  Only a
+    regular file of at most MAX_TOML_BYTES is read (a FIFO or /dev/zero never ends)."""
+    import stat
     try:
-        raw = path.read_bytes()
+        info = path.stat()
+        if stat.S_ISDIR(info.st_mode):
+            raise IsADirectoryError
+        if not stat.S_ISREG(info.st_mode):
+            raise MjauvError(f"{shown}: not a regular file (a pipe or a device), expected a "
+                             f"{what} file (.toml)")
+        if info.st_size > MAX_TOML_BYTES:
+            raise MjauvError(f"{shown}: {info.st_size} bytes, a {what} file is at most "
+                             f"{MAX_TOML_BYTES} bytes")
+        with open(path, "rb") as f:
+            raw = f.read(MAX_TOML_BYTES + 1)
     except FileNotFoundError:
         raise MjauvError(f"{shown}: no such {what} file") from None
     except IsADirectoryError:
@@ -243,6 +278,9 @@ def read_toml(path: Path, shown: str, what: str) -> dict:
     except UnicodeDecodeError as exc:
         raise MjauvError(f"{shown}: not UTF-8 text (byte {exc.start}); a {what} file is "
                          "TOML") from None
+    if text.startswith("\ufeff"):         # a second mark, or one in UTF-16 clothing
+        raise MjauvError(f"{shown}: starts with a byte-order mark (BOM) twice; save it as "
+                         "UTF-8 text")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -440,7 +478,8 @@ _SECTIONS = ("scenario", "simulation", "vehicles", "leader", "environment", "com
              "controller", "expect", "coverage")
 
 
-def _build(data, shown: str, stored: str, stem: str, expect_horizon=None) -> Scenario:
+def _build(data, shown: str, stored: str, stem: str, expect_horizon=None,
+           modules: str = "any") -> Scenario:
     ctx = _Ctx(shown)
     if not isinstance(data, dict):
         raise MjauvError(f"{shown}: a scenario must be a table of sections, got {data!r}")
@@ -466,8 +505,9 @@ def _build(data, shown: str, stored: str, stem: str, expect_horizon=None) -> Sce
     leader = _leader(ctx, data, vehicles, environment, simulation)
     communication = _communication(ctx, ctx.section(data, "communication"), vehicles,
                                    leader, simulation)
-    controller = _controller(ctx, ctx.section(data, "controller"), vehicles, stored)
-    coverage = _coverage(ctx, data["coverage"]) if "coverage" in data else None
+    controller = _controller(ctx, ctx.section(data, "controller"), vehicles, stored, modules)
+    coverage = (_coverage(ctx, data["coverage"], simulation, len(vehicles))
+                if "coverage" in data else None)
     expect = _expect(ctx, ctx.section(data, "expect"), simulation, vehicles, leader,
                      simulation.duration if expect_horizon is None else expect_horizon)
     if expect.coverage_min is not None and coverage is None:
@@ -479,18 +519,31 @@ def _build(data, shown: str, stored: str, stem: str, expect_horizon=None) -> Sce
                     coverage=coverage)
 
 
-def _coverage(ctx: _Ctx, t) -> CoverageConfig:
+def _coverage(ctx: _Ctx, t, sim: SimulationConfig | None = None, n: int = 1) -> CoverageConfig:
+    from mjauv.coverage import _MAX_CELLS
     p = "coverage"
     t = ctx.section({"coverage": t}, p)
     ctx.keys(t, p, ("origin", "length", "width", "yaw_deg", "swath_half_width", "resolution"))
     origin = ctx.get(t, p, "origin", lambda v, k: ctx.vector(v, k, n=2, what="[x, y] in m"))
-    return CoverageConfig(
+    cfg = CoverageConfig(
         origin=origin,
         length=ctx.get(t, p, "length", ctx.number, gt=0, unit="m"),
         width=ctx.get(t, p, "width", ctx.number, gt=0, unit="m"),
         yaw=ctx.get(t, p, "yaw_deg", ctx.angle_deg, 0.0),
         swath_half_width=ctx.get(t, p, "swath_half_width", ctx.number, gt=0, unit="m"),
         resolution=ctx.get(t, p, "resolution", ctx.number, 1.0, gt=0, unit="m"))
+    cells = (math.ceil(cfg.length / cfg.resolution) * math.ceil(cfg.width / cfg.resolution))
+    if cells > _MAX_CELLS:
+        raise ctx.error(f"{p}.resolution", f"gives {cells:.3g} cells of the region, at most "
+                        f"{_MAX_CELLS}", t.get("resolution", cfg.resolution))
+    if sim is not None:   # the trajectories are sampled every min(resolution, swath) / 2
+        samples = (n * sim.duration * FLEET_SPEED_BOUND
+                   / (0.5 * min(cfg.resolution, cfg.swath_half_width)))
+        if samples > MAX_SWATH_SAMPLES:
+            raise ctx.error(f"{p}.swath_half_width", f"needs {samples:.3g} trajectory samples "
+                            f"over the run, at most {MAX_SWATH_SAMPLES:g}; give a wider "
+                            "swath", t["swath_half_width"])
+    return cfg
 
 
 def _simulation(ctx: _Ctx, t: dict) -> SimulationConfig:
@@ -498,8 +551,14 @@ def _simulation(ctx: _Ctx, t: dict) -> SimulationConfig:
     ctx.keys(t, p, ("duration", "timestep", "control_rate", "seed", "integrator"))
     d = SimulationConfig()
     duration = ctx.get(t, p, "duration", ctx.number, d.duration, gt=0, unit="s")
-    timestep = ctx.get(t, p, "timestep", ctx.number, d.timestep, gt=0, le=0.05, unit="s")
+    timestep = ctx.get(t, p, "timestep", ctx.number, d.timestep, ge=MIN_TIMESTEP, le=0.05,
+                       unit="s")
     rate = ctx.get(t, p, "control_rate", ctx.number, d.control_rate, gt=0, unit="Hz")
+    periods = duration * rate
+    if periods > MAX_PERIODS:
+        raise ctx.error(f"{p}.duration", f"{duration:g} s at {rate:g} Hz is {periods:.3g} "
+                        f"control periods, at most {MAX_PERIODS:g}",
+                        t.get("duration", duration))
     period = 1.0 / rate
     steps = round(period / timestep)
     if steps < 1 or abs(period - steps * timestep) > PERIOD_TOLERANCE:
@@ -697,7 +756,7 @@ def _vehicle(ctx: _Ctx, t: dict, p: str, env: EnvironmentConfig) -> VehicleConfi
                      what="[along, left, up] in m")
     noise = _noise(ctx, ctx.get(t, p, "noise", ctx.table, {}), f"{p}.noise")
     gains = copy.deepcopy(ctx.get(t, p, "gains", ctx.table, {}))
-    mass_scale = ctx.get(t, p, "mass_scale", ctx.number, 1.0, gt=0)
+    mass_scale = ctx.get(t, p, "mass_scale", ctx.number, 1.0, ge=1e-3, le=1e3)
     return VehicleConfig(name=name, model=model, role=role, position=position, yaw=yaw,
                          pitch=pitch, roll=roll, speed=speed, rpm=rpm,
                          coefficients=coefficients, fin_model=fin_model, overrides=overrides,
@@ -832,8 +891,9 @@ def _leader(ctx: _Ctx, data: dict, vehicles: tuple, env: EnvironmentConfig,
         params["origin"] = point("origin")
         params["length"] = get("length", ctx.number, gt=0, unit="m")
         params["width"] = get("width", ctx.number, gt=0, unit="m")
-        params["spacing"] = get("spacing", ctx.number, gt=0, le=params["width"],
-                                unit="m, at most leader.width")
+        params["spacing"] = get("spacing", ctx.number, ge=params["width"] / MAX_LANES,
+                                le=params["width"], unit=f"m, at most leader.width and at "
+                                f"most {MAX_LANES} lanes")
         params["speed"] = speed()
         params["yaw"] = get("yaw_deg", ctx.angle_deg, 0.0)
     else:  # exosystem
@@ -962,6 +1022,9 @@ def _messages(ctx: _Ctx, value, key: str, names: list, sim: SimulationConfig) ->
         where[kind] = i
         period = ctx.get(m, p, "period", ctx.number, 1.0, gt=0, unit="s")
         size = ctx.get(m, p, "size", ctx.integer, 256, gt=0)
+        if size > MAX_MESSAGE_SIZE:
+            raise ctx.error(f"{p}.size", f"must be an integer in (0, {MAX_MESSAGE_SIZE}] "
+                            "(bytes)", size)
         topology = _topology(ctx, m.get("topology", "in_range"), f"{p}.topology", names)
         fault = _fault(ctx, m["fault"], f"{p}.fault") if "fault" in m else None
         out[kind] = {"period": period, "size": size, "topology": topology, "fault": fault}
@@ -1022,22 +1085,40 @@ def _fault(ctx: _Ctx, value, key: str) -> dict:
     return {"gain": gain, "mode": mode, "fields": tuple(str(f) for f in fields)}
 
 
-def _controller(ctx: _Ctx, t: dict, vehicles: tuple, stored: str) -> ControllerConfig:
+def _controller(ctx: _Ctx, t: dict, vehicles: tuple, stored: str,
+                modules: str = "any") -> ControllerConfig:
     p = "controller"
     ctx.keys(t, p, ("name", "module", "gains", "overrides", "ground_truth"))
     module = ctx.get(t, p, "module", ctx.string, None)
+    unchecked = False             # a module not imported: its law's name is unknown here
     if module is not None:
         from mjauv import controllers
+        if not module.endswith(".py"):
+            raise ctx.error(f"{p}.module", "must be the path of a .py file (relative to the "
+                            "scenario's folder), not an importable module name", module)
         base = "." if stored.startswith("<") else os.path.dirname(os.path.abspath(stored))
-        try:
-            controllers.load_module(module, base)
-        except MjauvError as exc:
-            raise ctx.error(f"{p}.module", str(exc)) from None
-        if module.endswith(".py") or "/" in module or os.sep in module:
-            module = os.path.abspath(os.path.join(base, module))
+        full = os.path.abspath(os.path.join(base, module))
+        if modules == "folder" and not stored.startswith("<"):
+            folder = os.path.realpath(base)
+            if os.path.commonpath([folder, os.path.realpath(full)]) != folder:
+                raise ctx.error(f"{p}.module", "is outside the scenario's folder; a module "
+                                "is code the run executes: if you trust it, run with "
+                                "--trust-module", module)
+        if modules == "none":
+            if not os.path.isfile(full):
+                raise ctx.error(f"{p}.module", f"no such file: {full}")
+            unchecked = True
+        else:
+            try:
+                controllers.load_module(full, base)
+            except MjauvError as exc:
+                raise ctx.error(f"{p}.module", str(exc)) from None
+        module = full
     name = ctx.get(t, p, "name", ctx.string, DEFAULT_CONTROLLER)
     available = _available_controllers()
-    if name not in available:
+    if unchecked and name not in available:
+        known = None                # registered by the module: name and gains unchecked
+    elif name not in available:
         raise ctx.error(f"{p}.name", f"unknown controller {name!r}; expected one of: "
                         + ", ".join(available))
     gains = copy.deepcopy(ctx.get(t, p, "gains", ctx.table, {}))
@@ -1056,13 +1137,15 @@ def _controller(ctx: _Ctx, t: dict, vehicles: tuple, stored: str) -> ControllerC
                 raise ctx.error(f"{k}.{gain}", f"also set in vehicles[{i}].gains; give a "
                                 "vehicle's gain in one place", g[gain])
         overrides[vname] = copy.deepcopy(g)
-    known = _controller_gains(name)
+    if not (unchecked and name not in available):
+        known = _controller_gains(name)
     if known is not None:
         tables = [(f"{p}.gains", gains)]
         tables += [(f"{p}.overrides.{n}", g) for n, g in overrides.items()]
         tables += [(f"vehicles[{i}].gains", v.gains) for i, v in enumerate(vehicles)]
         for prefix, table in tables:
             for gain, value in table.items():
+                _finite_gain(ctx, f"{prefix}.{gain}", value)
                 if gain not in known:
                     raise ctx.error(f"{prefix}.{gain}", f"unknown gain of controller {name!r}; "
                                     + _suggest(gain, list(known)))
@@ -1070,9 +1153,32 @@ def _controller(ctx: _Ctx, t: dict, vehicles: tuple, stored: str) -> ControllerC
                 if want is not None and _gain_kind(value) != want:
                     raise ctx.error(f"{prefix}.{gain}", f"must be {want} (a gain of "
                                     f"{name!r}, default {known[gain]!r})", value)
+    if known is None:                 # a module's law, not imported: its numbers still finite
+        for prefix, table in [(f"{p}.gains", gains)] + [
+                (f"{p}.overrides.{n}", g) for n, g in overrides.items()]:
+            for gain, value in table.items():
+                _finite_gain(ctx, f"{prefix}.{gain}", value)
     ground_truth = ctx.get(t, p, "ground_truth", ctx.boolean, False)
     return ControllerConfig(name=name, gains=gains, overrides=overrides,
                             ground_truth=ground_truth, module=module)
+
+
+def _finite_gain(ctx: _Ctx, key: str, value) -> None:
+    """A gain's numbers (nested in lists too) must be finite: NaN or inf runs and
+    diverges, so it is bad input like any other out-of-range key."""
+    if _is_number(value):
+        try:
+            finite = math.isfinite(value)
+        except OverflowError:
+            finite = False
+        if not finite:
+            raise ctx.error(key, "must be a finite number", value)
+    elif _is_sequence(value):
+        for i, v in enumerate(value):
+            _finite_gain(ctx, f"{key}[{i}]", v)
+    elif isinstance(value, dict):
+        for k, v in value.items():
+            _finite_gain(ctx, f"{key}.{k}", v)
 
 
 _EXPECT_KEYS = ("formation_error_final", "edge_error_final", "settling_time", "settling_band",

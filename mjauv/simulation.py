@@ -168,7 +168,8 @@ class Simulation:
         if self.path is None:
             return None
         if self._ref_cache[0] != t:
-            self._ref_cache = (t, self.path(t))
+            with np.errstate(all="ignore"):    # an overflow is reported as a divergence
+                self._ref_cache = (t, self.path(t))
         return self._ref_cache[1]
 
     def _leader_state(self, t):
@@ -297,8 +298,12 @@ class Simulation:
         inboxes = self.channel.deliver(t, nodes)
         self._log["links"][self._k - 1] = self.channel.links()
         self._broadcast(t, obs, nodes)
-        self._apply([ctl(o, inboxes[i]) for i, (ctl, o) in enumerate(zip(self.controllers, obs,
-                                                                          strict=True))], obs)
+        bad = self._apply([ctl(o, inboxes[i]) for i, (ctl, o) in
+                           enumerate(zip(self.controllers, obs, strict=True))], obs)
+        if bad:                                  # a law returned NaN or inf: stop here
+            self._stop(t, bad[0], f"the controller of {bad[0]} returned a non-finite "
+                       f"command ({bad[1]})")
+            return False
         if self.disturbances:
             self._apply_disturbances(t)
         hydro.set_currents(m, d, self._cur, self._current_rate(t, pos), self._current_rows)
@@ -311,7 +316,16 @@ class Simulation:
             return False
         self._contacts_check()
         self._record()
+        if self.path is not None and not np.all(np.isfinite(self._log["reference"][self._k - 1])):
+            self._stop(self.time, "reference", "the leader reference is no longer finite "
+                       "(it overflowed)")
+            return False
         return True
+
+    def _stop(self, when, culprit, why):
+        """End the run as diverged at ``when``: not the physics but ``why``."""
+        self.diverged = (float(when), str(culprit), str(culprit))
+        self.events.append((float(when), f"simulation diverged (non-finite): {why}"))
 
     def _apply_disturbances(self, t):
         """External forces of this period into xfrc_applied (world force at the CoM and
@@ -421,6 +435,11 @@ class Simulation:
         d, k = self.data, self._k - 1
         ctrl = d.ctrl[self._ctrl_rows].tolist()   # (n, 9); columns a hull lacks are masked
         for i, cmd in enumerate(commands):
+            if not isinstance(cmd, controllers.Command):
+                name = self.scenario.controller.name
+                raise MjauvError(f"controller.name: the controller {name!r} returned "
+                                 f"{type(cmd).__name__} for vehicle {self.w.names[i]}, "
+                                 "expected a Command")
             row = ctrl[i]
             if cmd.wrench is not None:
                 if self.allocator is None or self.ctrl_index[i, 5] < 0:
@@ -448,8 +467,14 @@ class Simulation:
                     self._signals[key] = np.full((len(self._log["t"]), self.n), np.nan)
                 self._signals[key][k, i] = value   # the row of this period
         present, ctrl = self._ctrl_present, np.array(ctrl, float)
+        row = np.where(present, ctrl, 0.0)
+        self._log["commands"][k] = row                               # this period's row
+        finite = np.isfinite(row)
+        if not finite.all():                     # NaN or inf: never into MuJoCo
+            i, j = (int(x[0]) for x in np.nonzero(~finite))
+            return self.w.names[i], f"{COMMANDS[j]} = {row[i, j]}"
         d.ctrl[self.ctrl_index[present]] = ctrl[present]
-        self._log["commands"][k] = np.where(present, ctrl, 0.0)   # this period's row
+        return None
 
     def _contacts_check(self):
         """Hull-hull and hull-seabed contacts, reported once per new pair as events."""
@@ -621,6 +646,10 @@ class Simulation:
         if self.diverged is not None:
             summary["diverged"] = {"t": self.diverged[0], "vehicles": self.diverged[1],
                                    "non_finite": self.diverged[2]}
+        summary = json_ready(summary)
+        if passed and any(k.startswith(("metrics.", "vehicles.")) for k in
+                          summary.get("non_finite", ())):   # a NaN metric is never a pass
+            passed = summary["passed"] = False
         return Result(summary, s, list(self.events), passed, self.diverged is not None,
                       list(self._field), coverage_grid)
 
@@ -717,6 +746,37 @@ def _rotate_yaw(q, angle):
     c, s = np.cos(angle / 2), np.sin(angle / 2)
     w, x, y, z = q.T
     return np.stack([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w], axis=1)
+
+
+def json_ready(summary: dict) -> dict:
+    """A copy of ``summary`` that JSON holds: numpy values as Python ones, NaN and
+    infinities as None, each listed under ``non_finite`` (dotted key -> "nan", "inf" or
+    "-inf"), so a reader sees why the value is null."""
+    found = {}
+
+    def walk(v, key):
+        if isinstance(v, dict):
+            return {k: walk(x, f"{key}.{k}" if key else str(k)) for k, x in v.items()}
+        if isinstance(v, np.ndarray):
+            v = v.tolist()
+        if isinstance(v, (list, tuple)):
+            return [walk(x, f"{key}[{i}]") for i, x in enumerate(v)]
+        if isinstance(v, np.bool_):
+            return bool(v)
+        if isinstance(v, np.integer):
+            return int(v)
+        if isinstance(v, (float, np.floating)):
+            f = float(v)
+            if not math.isfinite(f):
+                found[key] = str(f)
+                return None
+            return f
+        return v
+
+    out = walk(summary, "")
+    if found:
+        out["non_finite"] = {**(out.get("non_finite") or {}), **found}
+    return out
 
 
 def _plain(v):

@@ -97,7 +97,11 @@ def build(scenario, visual: bool = False) -> World:
         spec.dedup_assets()
         model = spec.compile()
     except ValueError as e:
-        raise MjauvError(f"{scenario.path}: model: {str(e).splitlines()[0]}") from None
+        # the file is named by the caller (mjauv's command line adds it); the keys that
+        # shape the model are each vehicle's mass_scale and coefficient overrides
+        raise MjauvError(f"vehicles: MuJoCo does not compile the model "
+                         f"({str(e).splitlines()[0]}); check the vehicles' mass_scale, "
+                         "coefficients.overrides and scale") from None
     finally:
         mujoco.set_mju_user_warning(previous)
         caught.__exit__(None, None, None)

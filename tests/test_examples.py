@@ -76,17 +76,18 @@ class {cls}(Controller):
 '''
 
 
-def test_module_by_file_and_by_dotted_name(tmp_path, monkeypatch):
+def test_module_by_file_not_by_dotted_name(tmp_path, monkeypatch):
     sc = _scenario_with_module(tmp_path, LAW.format(cls="MyLaw", name="test_file_law"),
                                name="test_file_law")
     assert sc.controller.module == str(tmp_path / "my_law.py")
     assert run(sc).summary["controller"]["name"] == "test_file_law"
+    # a scenario names a file; an importable name (any module on sys.path) is refused
     (tmp_path / "pkg_laws.py").write_text(LAW.format(cls="Dotted", name="test_dotted_law"))
     monkeypatch.syspath_prepend(str(tmp_path))
-    sc = scenario_from_dict({**MINIMAL, "controller": {"module": "pkg_laws",
-                                                       "name": "test_dotted_law"}})
-    assert sc.controller.module == "pkg_laws"
-    assert "test_dotted_law" in controllers.available()
+    with pytest.raises(MjauvError, match=r"controller\.module: must be the path of a \.py"):
+        scenario_from_dict({**MINIMAL, "controller": {"module": "pkg_laws",
+                                                      "name": "test_dotted_law"}})
+    assert "test_dotted_law" not in controllers.available()
 
 
 @pytest.mark.parametrize("source, module, expected", [

@@ -274,7 +274,7 @@ CIRCLE = '[leader]\ntype = "circle"\ncenter = [0, 0, -5]\nspeed = 1\n'
     ('[simulation]\nduration = "5"\n' + MINIMAL, "simulation.duration", "got '5'"),
     ("[simulation]\nseed = 1.5\n" + MINIMAL, "simulation.seed", "must be an integer >= 0"),
     ("[simulation]\ntimestep = 0.1\n" + MINIMAL, "simulation.timestep",
-     "must be a number in (0, 0.05] (s), got 0.1"),
+     "must be a number in [1e-06, 0.05] (s), got 0.1"),
     ("[communication]\nrange = -5\n" + MINIMAL, "communication.range",
      "must be a number > 0 (m), got -5"),
     (CIRCLE + "radius = -1\n" + MINIMAL, "leader.radius", "must be a number > 0 (m), got -1"),

@@ -163,8 +163,9 @@ _LOADED: dict[str, object] = {}      # controller modules imported by load_modul
 
 def load_module(module: str, base_dir: str = ".") -> None:
     """Import a module of one's own controllers, so that their ``@register`` runs: a
-    Python file (``.py``, relative to ``base_dir``: a scenario file's folder) or a dotted
-    module name on ``sys.path``.  Each is imported once per process.  Raises MjauvError
+    Python file (``.py``, relative to ``base_dir``: a scenario file's folder) or, from
+    Python only, a dotted module name on ``sys.path`` (scenario files may name files
+    only).  Each is imported once per process.  Raises MjauvError
     (one line) when the file is missing or importing it fails."""
     import importlib
     import importlib.util
@@ -188,7 +189,7 @@ def load_module(module: str, base_dir: str = ".") -> None:
             spec.loader.exec_module(loaded)
         else:
             loaded = importlib.import_module(module)
-    except Exception as e:                    # the user's module failed: say where, once
+    except (Exception, SystemExit) as e:      # the user's module failed: say where, once
         sys.modules.pop(name, None)
         where = ""
         if isinstance(e, SyntaxError) and e.lineno:
@@ -201,7 +202,9 @@ def load_module(module: str, base_dir: str = ".") -> None:
         what = str(e).splitlines()[0] if str(e) else ""
         if isinstance(e, SyntaxError):        # its str() repeats file and line
             what = e.msg
-        if not isinstance(e, MjauvError):     # ours are sentences already
+        if isinstance(e, SystemExit):         # not the end of mjauv: the module's fault
+            what = f"it called sys.exit({e.code!r}) at import"
+        elif not isinstance(e, MjauvError):   # ours are sentences already
             what = f"{type(e).__name__}: {what}"
         raise MjauvError(f"importing {key if is_file else module} failed: {what}{where}"
                          ) from None
