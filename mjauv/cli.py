@@ -222,6 +222,9 @@ def _campaign_parser(sub):
     p.add_argument("--no-record", action="store_true",
                    help="write none of the recordings the campaign's [record] asks for")
     p.add_argument("--rrd", metavar="FILE", help="show: also run it and write a recording")
+    p.add_argument("--trust-module", action="store_true",
+                   help="let a scenario's [controller] module come from outside the "
+                        "scenario's folder (it is Python code: trust the file as a program)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -258,7 +261,7 @@ def _campaign(args) -> int:
             from mjauv import recording
             from mjauv.scenario import load_scenario
             from mjauv.simulation import run
-            scenario = load_scenario(path)
+            scenario = load_scenario(path, modules="any" if args.trust_module else "folder")
             recording.write_run(run(scenario), scenario, args.rrd)
             print(args.rrd)
         return 0
@@ -293,6 +296,7 @@ def _campaign(args) -> int:
         result = campaigns.run_campaign(
             action, args.out, workers=args.workers, scheduler=args.scheduler,
             serial=args.serial, resume=args.resume, record=not args.no_record,
+            trust_modules=args.trust_module,
             progress=_CampaignProgress(sys.stderr.isatty()) if show else None)
     except campaigns.CampaignInterrupted as exc:
         sys.stderr.write(f"\nmjauv: {exc}\n")
@@ -547,7 +551,7 @@ def _validate(args) -> int:
     if is_campaign_file(args.file):
         from mjauv.campaign import check_runs, load_campaign
         c = load_campaign(args.file)
-        check_runs(c)
+        check_runs(c, modules="any" if args.trust_module else "none")
         print(f"{args.file}: ok (campaign {c.name!r}: {_count(c.cells, 'cell')} x "
               f"{_count(c.runs, 'run')} = {_count(c.total_runs, 'run')})")
         return 0

@@ -141,6 +141,23 @@ def test_draws_and_variants():
     check_runs(c, build=False)
 
 
+def test_a_perturbation_as_a_grid_axis():
+    """Success against the initial displacement: perturb.start_radius on the grid; with
+    common random numbers replicate k is displaced in the same direction in every cell,
+    by a distance in proportion to the radius."""
+    c = campaign_from_dict({"campaign": {"scenario": DEMO, "runs": 5},
+                            "grid": {"perturb.start_radius": [1.0, 4.0]},
+                            "perturb": {"vehicles": ["port"], "heading_spread_deg": 5.0}})
+    near, far = ([run_spec(c, cell * 5 + k) for k in range(5)] for cell in (0, 1))
+    for a, b in zip(near, far, strict=True):
+        da = a.draws["draw.port.start_displacement"]
+        db = b.draws["draw.port.start_displacement"]
+        assert da <= 1.0 and np.isclose(db, 4 * da)
+        assert a.draws["draw.vehicles[1].yaw_deg"] == b.draws["draw.vehicles[1].yaw_deg"]
+    assert near[0].values == {"perturb.start_radius": 1.0}
+    check_runs(c, build=False)
+
+
 # ----------------------------------------------------------------------------- engines
 def test_local_cluster_gives_the_serial_rows(tmp_path, serial_small):
     table = serial_small.table
@@ -257,7 +274,9 @@ def test_a_run_that_raises_is_a_row(tmp_path):
             "set": {"controller.name": "flaky", "controller.module": str(tmp_path / "flaky.py"),
                     "expect": {}},
             "grid": {"controller.gains.fail_at": [-1.0, 1.0]}}
-    result = run_campaign(data, str(tmp_path / "out"), serial=True)
+    with pytest.raises(MjauvError, match="controller.module: .* outside the scenario's folder"):
+        run_campaign(data, str(tmp_path / "refused"), serial=True)
+    result = run_campaign(data, str(tmp_path / "out"), serial=True, trust_modules=True)
     t = result.table
     assert list(t["status"]) == ["ok", "ok", "error", "error"]
     assert t["message"][2] == "RuntimeError: flaky law gave up at t = 1.1 s"
@@ -300,7 +319,8 @@ def test_a_killed_worker_loses_no_run(tmp_path):
 
 def _fake_identity():
     from mjauv.campaign import execute
-    execute.identity = lambda: {"mjauv": "0.0.9", "mujoco": "3.3.0", "plugin": "0123abcd"}
+    execute.identity = lambda: {"mjauv": "0.0.9", "source": "feed", "mujoco": "3.3.0",
+                                "plugin": "0123abcd"}
 
 
 def test_a_worker_of_another_version_is_refused(tmp_path):
@@ -308,8 +328,8 @@ def test_a_worker_of_another_version_is_refused(tmp_path):
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
                       dashboard_address=":0") as cluster, Client(cluster) as client:
         client.run(_fake_identity)
-        with pytest.raises(MjauvError, match=r"runs mjauv 0\.0\.9, mujoco 3\.3\.0, plugin "
-                           r"build 0123abcd; this campaign runs mjauv 0\.1\.0"):
+        with pytest.raises(MjauvError, match=r"runs mjauv 0\.0\.9 \(source feed\), mujoco "
+                           r"3\.3\.0, plugin build 0123abcd; this campaign runs mjauv 0\.1\.0"):
             run_campaign(SMALL, str(tmp_path / "out"), client=client)
 
 
@@ -373,6 +393,10 @@ BAD = [
      "compare: compares named variants"),
     ({"campaign": {"scenario": DEMO, "runs": 1}, "gird": {}}, "gird: unknown key; did you "
      "mean 'grid'"),
+    ({"campaign": {"scenario": DEMO, "runs": 1}, "grid": {"perturb.vehicles": [["port"]]}},
+     'grid."perturb.vehicles": a perturbation axis is one of: perturb.start_radius'),
+    ({"campaign": {"scenario": DEMO, "runs": 1}, "grid": {"perturb.start_radius": [1, -2]}},
+     'grid."perturb.start_radius"[1]: must be a finite number >= 0'),
 ]
 
 

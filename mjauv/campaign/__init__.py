@@ -58,7 +58,8 @@ _AXIS_UNITS = {"extra_delay": "s", "range": "m", "sound_speed": "m/s", "bitrate"
                "speed": "m/s", "radius": "m", "velocity": "m/s", "mean": "m/s",
                "position": "m", "offset": "m", "size": "bit", "time_constant": "s",
                "climb_rate": "m/s", "seabed_depth": "m", "separation": "m", "spacing": "m",
-               "swath_half_width": "m", "lookahead": "m", "std": "", "probability": ""}
+               "swath_half_width": "m", "lookahead": "m", "std": "", "probability": "",
+               "start_radius": "m", "current_speed": "m/s", "coefficient_spread": ""}
 
 
 def _unit(name: str) -> str:
@@ -91,12 +92,13 @@ def _load(source, base_dir=None) -> Campaign:
     return load_campaign(source)
 
 
-def _task(campaign, run_id, ident) -> dict:
+def _task(campaign, run_id, ident, modules="folder") -> dict:
     spec = run_spec(campaign, run_id)
     row = {"run_id": spec.run_id, "cell": spec.cell, "replicate": spec.replicate,
            "seed": spec.seed, **{k: axis_label(v) for k, v in spec.values.items()},
            **{k: axis_label(v) for k, v in spec.draws.items()}}
-    return {"row": row, "scenario": spec.scenario, "path": spec.path, "identity": ident}
+    return {"row": row, "scenario": spec.scenario, "path": spec.path, "modules": modules,
+            "identity": ident}
 
 
 def _prepare_folder(campaign, folder, resume, ident) -> None:
@@ -144,7 +146,8 @@ def default_folder(campaign: Campaign) -> str:
 
 
 def run_campaign(source, out=None, *, workers=None, scheduler=None, client=None,
-                 serial=False, resume=False, progress=None, record=True) -> CampaignResult:
+                 serial=False, resume=False, progress=None, record=True,
+                 trust_modules=False) -> CampaignResult:
     """Run a campaign (a file path, a dict in the TOML layout, or a Campaign).
 
     ``out``: its folder (default ``<name>_campaign`` here).  Engine: a LocalCluster of
@@ -152,12 +155,14 @@ def run_campaign(source, out=None, *, workers=None, scheduler=None, client=None,
     or a ``distributed.Client`` given as ``client``; ``serial=True`` runs in this process.
     ``resume``: run only what the folder's journal lacks.  ``progress(done, total,
     failures, eta_s)`` after each run.  ``record``: write the recordings the campaign's
-    ``[record]`` asks for.  Bad input raises MjauvError before any run starts; Ctrl-C
-    raises CampaignInterrupted after keeping the finished rows."""
+    ``[record]`` asks for.  ``trust_modules``: a scenario's [controller] module (Python
+    code) may come from outside the scenario's folder.  Bad input raises MjauvError before
+    any run starts; Ctrl-C raises CampaignInterrupted after keeping the finished rows."""
     from mjauv.campaign import execute
     from mjauv.campaign.results import Journal, frame, read_table, write_table
     campaign = _load(source)
-    check_runs(campaign)
+    modules = "any" if trust_modules else "folder"
+    check_runs(campaign, modules=modules)
     folder = out or default_folder(campaign)
     ident = execute.identity()
     _prepare_folder(campaign, folder, resume, ident)
@@ -190,7 +195,7 @@ def run_campaign(source, out=None, *, workers=None, scheduler=None, client=None,
     engine = None
     journal.open()
     try:
-        tasks = (_task(campaign, i, ident) for i in todo)
+        tasks = (_task(campaign, i, ident, modules) for i in todo)
         if serial or not todo:
             execute.run_serial(tasks, on_row)
         else:
@@ -209,7 +214,7 @@ def run_campaign(source, out=None, *, workers=None, scheduler=None, client=None,
     write_table(frame(rows, axis_columns), folder)
     table = read_table(folder)            # the table as every later reader sees it
     report = _report(campaign, table, folder)
-    recordings = _record(campaign, table, folder) if record else []
+    recordings = _record(campaign, table, folder, modules) if record else []
     return CampaignResult(table, folder, report, bool(report["summary"]["passed"]), recordings)
 
 
@@ -223,7 +228,7 @@ def _report(campaign, table, folder) -> dict:
 _HIGHER_IS_BETTER = ("coverage", "min_separation")
 
 
-def _record(campaign, table, folder) -> list[str]:
+def _record(campaign, table, folder, modules="folder") -> list[str]:
     """Rerun the runs the campaign's [record] names (and its worst k), with recordings."""
     chosen = list(campaign.record["runs"])
     worst, metric = campaign.record["worst"], campaign.record["metric"]
@@ -235,17 +240,18 @@ def _record(campaign, table, folder) -> list[str]:
         chosen += [int(i) for i in order["run_id"].head(worst)]
     paths = []
     for run_id in dict.fromkeys(chosen):
-        paths.append(record_run(campaign, run_id, os.path.join(folder, "recordings")))
+        paths.append(record_run(campaign, run_id, os.path.join(folder, "recordings"),
+                                modules))
     return paths
 
 
-def record_run(campaign, run_id, folder) -> str:
+def record_run(campaign, run_id, folder, modules="folder") -> str:
     """Run one run again in this process and write its Rerun recording into ``folder``."""
     from mjauv import recording
     from mjauv.campaign.design import load_run
     from mjauv.simulation import Simulation
     spec = run_spec(campaign, run_id)
-    scenario = load_run(spec)
+    scenario = load_run(spec, modules)
     os.makedirs(folder, exist_ok=True)
     path = os.path.join(folder, f"run-{run_id:06d}.rrd")
     recording.write_run(Simulation(scenario).run(), scenario, path)

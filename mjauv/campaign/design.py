@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mjauv.campaign.spec import Campaign, format_path, get_path, set_path
+from mjauv.campaign.spec import Campaign, format_path, get_path, perturbation, set_path
 from mjauv.errors import MjauvError
 from mjauv.scenario import _is_number, scenario_from_dict
 
@@ -68,8 +68,11 @@ def run_spec(campaign: Campaign, run_id: int) -> RunSpec:
     variant = (next(v for v in campaign.variants if v.name == values["variant"])
                if campaign.has_variants else campaign.variants[0])
     data = _base(campaign, variant)
+    changes = {}
     for axis in campaign.axes:
-        if axis.path is not None:
+        if axis.path is not None and axis.path[0] == "perturb":
+            changes[axis.path[1]] = values[axis.name]
+        elif axis.path is not None:
             _set(campaign, data, axis.path, values[axis.name], f'grid."{axis.name}"')
     key = (replicate,) if campaign.paired else (cell, replicate)
     draws: dict = {}
@@ -77,7 +80,7 @@ def run_spec(campaign: Campaign, run_id: int) -> RunSpec:
         value = _sample(d.kind, d.params, _rng(campaign.seed, key, d.name))
         _set(campaign, data, d.path, value, f'draws."{d.name}"')
         draws[f"draw.{d.name}"] = value
-    _perturb(campaign, data, key, draws)
+    _perturb(campaign, perturbation(campaign, changes), data, key, draws)
     if campaign.duration is not None:
         data.setdefault("simulation", {})["duration"] = campaign.duration
     seed = int(np.random.SeedSequence(campaign.seed, spawn_key=key + (_SEED_STREAM,))
@@ -87,33 +90,38 @@ def run_spec(campaign: Campaign, run_id: int) -> RunSpec:
     return RunSpec(run_id, cell, replicate, values, draws, seed, data, variant.path)
 
 
-def load_run(spec: RunSpec):
-    """The validated Scenario of a run."""
-    return scenario_from_dict(spec.scenario, path=spec.path)
+def load_run(spec: RunSpec, modules="folder"):
+    """The validated Scenario of a run; ``modules`` as for mjauv.scenario.load_scenario
+    (a [controller] module is Python code: by default only from the scenario's folder)."""
+    return scenario_from_dict(spec.scenario, path=spec.path, modules=modules)
 
 
-def check_runs(campaign: Campaign, build=True) -> None:
+def check_runs(campaign: Campaign, build=True, modules="folder") -> None:
     """Validate every run before any starts: first each key the campaign sets on its own
     (so an error names that key), then every cell (``build``: its Simulation is built, so
-    controllers check their gains and MuJoCo compiles the world), then every run with its
-    draws.  MjauvError, one line, on the first problem."""
+    controllers check their gains and MuJoCo compiles the world; not for a law of one's own
+    left unimported, ``modules="none"``), then every run with its draws.  MjauvError, one
+    line, on the first problem."""
+    def load(data, path, where):
+        return _load(campaign, data, path, where, modules)
+
     for variant in campaign.variants:
         base = _base(campaign, variant)
-        _load(campaign, base, variant.path, f"variants.{variant.name}" if variant.name
-              else "campaign.scenario")
+        load(base, variant.path, f"variants.{variant.name}" if variant.name
+             else "campaign.scenario")
         for axis in campaign.axes:
-            if axis.path is None:
+            if axis.path is None or axis.path[0] == "perturb":   # checked with the file
                 continue
             for i, value in enumerate(axis.values):
                 data = copy.deepcopy(base)
                 key = f'grid."{axis.name}"[{i}]'
                 _set(campaign, data, axis.path, value, key)
-                _load(campaign, data, variant.path, key)
+                load(data, variant.path, key)
     for cell in range(campaign.cells):
         spec = run_spec(campaign, cell * campaign.runs)
         where = f"cell {cell} ({describe_cell(campaign, cell)})"
-        scenario = _load(campaign, spec.scenario, spec.path, where)
-        if build:
+        scenario = load(spec.scenario, spec.path, where)
+        if build and not (modules == "none" and scenario.controller.module):
             from mjauv.simulation import Simulation
             try:
                 Simulation(scenario)
@@ -122,9 +130,8 @@ def check_runs(campaign: Campaign, build=True) -> None:
     for run_id in range(campaign.total_runs):
         if run_id % campaign.runs:
             spec = run_spec(campaign, run_id)
-            _load(campaign, spec.scenario, spec.path,
-                  f"run {run_id} (replicate {spec.replicate} of cell {spec.cell}: its draws "
-                  "and perturbations)")
+            load(spec.scenario, spec.path, f"run {run_id} (replicate {spec.replicate} of cell "
+                 f"{spec.cell}: its draws and perturbations)")
 
 
 def to_toml(spec: RunSpec, campaign: Campaign) -> str:
@@ -154,9 +161,9 @@ def _set(campaign, data, path, value, key):
         raise MjauvError(f"{campaign.shown}: {key}: names no scenario key: {exc}") from None
 
 
-def _load(campaign, data, path, where):
+def _load(campaign, data, path, where, modules):
     try:
-        return scenario_from_dict(data, path=path)
+        return scenario_from_dict(data, path=path, modules=modules)
     except MjauvError as e:
         raise MjauvError(f"{campaign.shown}: {where}: {_strip(e, path)}") from None
 
@@ -184,8 +191,7 @@ def _sample(kind, params, rng):
     return copy.deepcopy(params[int(rng.integers(len(params)))])
 
 
-def _perturb(campaign, data, key, draws):
-    p = campaign.perturb
+def _perturb(campaign, p, data, key, draws):
     vehicles = [v for v in data.get("vehicles", []) if isinstance(v, dict)]
     chosen = [v for v in vehicles if p.vehicles is None or v.get("name") in p.vehicles]
     for i, v in enumerate(vehicles):
@@ -214,7 +220,7 @@ def _perturb(campaign, data, key, draws):
                 rng.uniform(-p.heading_spread, p.heading_spread))
             draws[f"{prefix}.yaw_deg"] = v["yaw_deg"]
         if p.coefficient_spread > 0:
-            _coefficient_spread(campaign, v, name, key, prefix, draws)
+            _coefficient_spread(campaign, p, v, name, key, prefix, draws)
     if p.current_speed is not None:
         rng = _rng(campaign.seed, key, "current")
         speed = float(rng.uniform(*p.current_speed))
@@ -234,9 +240,8 @@ def _perturb(campaign, data, key, draws):
         draws["draw.current_direction_deg"] = direction
 
 
-def _coefficient_spread(campaign, v, name, key, prefix, draws):
+def _coefficient_spread(campaign, p, v, name, key, prefix, draws):
     from mjauv import vehicles as hulls
-    p = campaign.perturb
     names = p.coefficients
     if names is None:               # both variants of the hull share remus100's coefficients
         try:

@@ -29,26 +29,39 @@ class WorkerMismatch(Exception):
 
 @functools.cache
 def identity() -> dict:
-    """What must match between the campaign and every worker: versions and the plugin's
-    build (a hash of the compiled library)."""
+    """What must match between the campaign and every worker: the versions, the plugin's
+    build (a hash of the compiled library) and the source (a hash of mjauv's Python files
+    and the vehicle models), so that a worker with an edited checkout is refused too."""
+    from pathlib import Path
+
     import mujoco
 
     import mjauv
-    from mjauv import _plugin
+    from mjauv import _plugin, _resources
     with open(_plugin.library_path(), "rb") as f:
         plugin = hashlib.sha256(f.read()).hexdigest()[:16]
-    return {"mjauv": mjauv.__version__, "mujoco": mujoco.__version__, "plugin": plugin}
+    source = hashlib.sha256()
+    package, assets = Path(mjauv.__file__).parent, _resources.assets_dir()
+    files = sorted(package.rglob("*.py")) + sorted(
+        p for p in assets.rglob("*") if p.suffix in (".toml", ".xml"))
+    for path in files:
+        source.update(path.name.encode())
+        source.update(path.read_bytes())
+    return {"mjauv": mjauv.__version__, "source": source.hexdigest()[:16],
+            "mujoco": mujoco.__version__, "plugin": plugin}
 
 
 def describe_identity(ident: dict) -> str:
-    return f"mjauv {ident['mjauv']}, mujoco {ident['mujoco']}, plugin build {ident['plugin']}"
+    return (f"mjauv {ident['mjauv']} (source {ident.get('source', '?')}), mujoco "
+            f"{ident['mujoco']}, plugin build {ident['plugin']}")
 
 
 def execute_run(task: dict) -> dict:
     """Simulate one run and return its row (see mjauv.campaign.results.frame).
 
     ``task``: ``row`` (run id, cell, replicate, seed, axis values, draws), ``scenario``
-    (file layout), ``path`` (the scenario file it derives from), ``identity``.  A run that
+    (file layout), ``path`` (the scenario file it derives from), ``modules`` (what a
+    [controller] module may be, as for load_scenario), ``identity``.  A run that
     raises or diverges is a row with its status and message; only a mismatched worker
     raises (WorkerMismatch)."""
     mine = identity()
@@ -61,7 +74,8 @@ def execute_run(task: dict) -> dict:
     row = dict(task["row"])
     wall = time.perf_counter()
     try:
-        scenario = scenario_from_dict(task["scenario"], path=task["path"])
+        scenario = scenario_from_dict(task["scenario"], path=task["path"],
+                                      modules=task.get("modules", "folder"))
         result = Simulation(scenario).run()
     except Exception as exc:       # the run is a row; the campaign goes on
         text = str(exc) if isinstance(exc, MjauvError) else f"{type(exc).__name__}: {exc}"

@@ -29,6 +29,8 @@ _CAMPAIGN_KEYS = ("name", "description", "scenario", "runs", "seed", "duration",
 _PERTURB_KEYS = ("vehicles", "start_radius", "start_shape", "heading_spread_deg",
                  "current_speed", "current_direction_deg", "coefficient_spread",
                  "coefficients")
+PERTURB_AXES = ("start_radius", "heading_spread_deg", "coefficient_spread", "current_speed",
+                "current_direction_deg")   # [perturb] keys a grid axis may vary
 DISTRIBUTIONS = ("uniform", "normal", "choice")
 START_SHAPES = ("disc", "ball")
 MAX_RUNS = 1_000_000          # a campaign larger than this is a typo, not a study
@@ -322,6 +324,7 @@ def _build(data, shown, stored, stem, base_dir, sources) -> Campaign:
             raise ctx.error("campaign.scenario", "required key is missing (the base scenario: "
                             "a file relative to the campaign file, or a bundled scenario name)")
         variants = (Variant("", base[1], base[0], {}),)
+    perturb_table = ctx.table(data, "perturb")
     for k, v in ctx.table(data, "grid").items():
         key = _quoted("grid", k)
         path = ctx.path(k, key)
@@ -331,6 +334,16 @@ def _build(data, shown, stored, stem, base_dir, sources) -> Campaign:
             raise ctx.error(key, "is empty: a grid axis needs at least one value")
         if any(path == a.path for a in axes):
             raise ctx.error(key, "names the same key as another axis")
+        if path[0] == "perturb":          # a perturbation's size as an axis
+            if len(path) != 2 or path[1] not in PERTURB_AXES:
+                raise ctx.error(key, "a perturbation axis is one of: " + ", ".join(
+                    f"perturb.{n}" for n in PERTURB_AXES), show_value=False)
+            for i, value in enumerate(v):
+                try:
+                    _perturb(ctx, {**perturb_table, path[1]: value}, variants)
+                except MjauvError as exc:
+                    tail = str(exc).split(": ", 2)[-1]
+                    raise ctx.error(f"{key}[{i}]", tail, show_value=False) from None
         axes.append(Axis(k, path, tuple(v)))
     cells = math.prod(len(a.values) for a in axes)
     if cells * runs > MAX_RUNS:
@@ -343,7 +356,7 @@ def _build(data, shown, stored, stem, base_dir, sources) -> Campaign:
         if d.path in grid_paths:
             raise ctx.error(_quoted("draws", d.name), "is also a grid axis; a key is either "
                             "varied on the grid or drawn at random")
-    perturb = _perturb(ctx, ctx.table(data, "perturb"), variants)
+    perturb = _perturb(ctx, perturb_table, variants)
 
     metrics = c.get("metrics", None)
     if metrics is None:
@@ -459,6 +472,14 @@ def _draw(ctx, name, spec) -> Draw:
     if not isinstance(params, list) or not params:
         raise ctx.error(f"{key}.choice", "must be a non-empty array of values", params)
     return Draw(name, path, kind, tuple(params))
+
+
+def perturbation(campaign: Campaign, changes: dict) -> Perturbation:
+    """The campaign's [perturb] with some of its keys changed (a cell's perturbation axes)."""
+    if not changes:
+        return campaign.perturb
+    return _perturb(_Ctx(campaign.shown), {**campaign.raw.get("perturb", {}), **changes},
+                    campaign.variants)
 
 
 def _perturb(ctx, t, variants) -> Perturbation:
