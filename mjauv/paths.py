@@ -1,6 +1,6 @@
-"""Leader reference paths: position, velocity and path yaw as functions of time.
+"""Leader reference paths: position, velocity, acceleration and path yaw as functions of time.
 
-World ENU (m, m/s); yaw counter-clockwise from east (rad), the direction of travel.
+World ENU (m, m/s, m/s^2); yaw counter-clockwise from east (rad), the direction of travel.
 Every path is evaluated on a scalar t or an array of times (vectorised), so the
 simulation can draw the whole reference and metrics can compare against it.
 Parameters as validated by mjauv.scenario (LeaderConfig.params).
@@ -16,14 +16,21 @@ from mjauv.errors import MjauvError
 
 
 class Path:
-    """r(t): ``sample(t) -> (position (..., 3), velocity (..., 3))``."""
+    """r(t): ``sample(t) -> (position (..., 3), velocity (..., 3))``, and r''(t):
+    ``acceleration(t)`` (exact where the path has a closed form, else a central difference
+    of the velocity)."""
 
     def sample(self, t):
         raise NotImplementedError
 
+    def acceleration(self, t, h=1e-3):
+        t = np.asarray(t, float)
+        return (self.sample(t + h)[1] - self.sample(t - h)[1]) / (2 * h)
+
     def __call__(self, t: float) -> dict:
         p, v = self.sample(np.asarray(t, float))
-        return {"position": p, "velocity": v, "yaw": math.atan2(v[1], v[0])}
+        return {"position": p, "velocity": v, "acceleration": self.acceleration(t),
+                "yaw": math.atan2(v[1], v[0])}
 
 
 class Circle(Path):
@@ -42,6 +49,12 @@ class Circle(Path):
                       np.full_like(a, self.climb)], axis=-1)
         return p, v
 
+    def acceleration(self, t, h=None):
+        a = self.phase + self.sign * self.U / self.R * np.asarray(t, float)
+        w2 = (self.U / self.R) ** 2                      # centripetal U^2 / R, inwards
+        return np.stack([-self.R * w2 * np.cos(a), -self.R * w2 * np.sin(a),
+                         np.zeros_like(a)], axis=-1)
+
 
 class Line(Path):
     def __init__(self, start, yaw, speed):
@@ -54,6 +67,9 @@ class Line(Path):
             return self.p0 + self.v * float(t), self.v.copy()
         t = t[..., None]
         return self.p0 + self.v * t, np.broadcast_to(self.v, t.shape[:-1] + (3,)).copy()
+
+    def acceleration(self, t, h=None):
+        return np.zeros(np.shape(t) + (3,))
 
 
 class Polyline(Path):
@@ -83,6 +99,9 @@ class Polyline(Path):
             v = np.where((self.U * t >= total)[..., None], 0.0, v)
         return p, v
 
+    def acceleration(self, t, h=None):
+        return np.zeros(np.shape(t) + (3,))       # straight legs; the corners turn at once
+
 
 def lawnmower(origin, length, width, spacing, speed, yaw):
     """Back-and-forth lanes ``length`` long, ``spacing`` apart, covering ``width``."""
@@ -111,6 +130,12 @@ class Exosystem(Path):
         if t.ndim == 0:
             return p[0], v[0]
         return p, v
+
+    def acceleration(self, t, h=None):
+        t = np.asarray(t, float)
+        A2 = self.A @ self.A
+        a = np.array([self.C @ A2 @ expm(self.A * ti) @ self.x0 for ti in np.atleast_1d(t)])
+        return a[0] if t.ndim == 0 else a
 
 
 def make_path(leader) -> Path:

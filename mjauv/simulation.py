@@ -427,6 +427,7 @@ class Simulation:
                 ref = self._reference(t)
                 self.channel.send(t, self.n, kind, {"position": ref["position"],
                                                     "velocity": ref["velocity"],
+                                                    "acceleration": ref["acceleration"],
                                                     "yaw": ref["yaw"], "time": t})
 
     def _apply(self, commands, obs):

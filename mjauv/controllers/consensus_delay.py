@@ -18,7 +18,10 @@ The computed torque (paper: tau = M J^-1 (u - J' nu) + C nu + D nu + g) uses the
 vehicle's own model, the same Prestero coefficients (mjauv.reference), with the water
 velocity from the DVL, and returns a body wrench for the thrust allocator of
 remus100_hover; roll is passive.  The paper's law has no leader-acceleration
-feed-forward (PAPERS.md): none is added.
+feed-forward (PAPERS.md): none is added.  A virtual leader's outputs y_0 = (position,
+path angle, course) and v_0 = their rates come from its broadcast position, velocity and
+acceleration at the send time (the acceleration only gives the angles' rates: on a helix
+the course turns at U/R), so they are delayed like the rest.
 """
 from __future__ import annotations
 
@@ -88,14 +91,25 @@ class Yan2017Consensus(Controller):
 
     @staticmethod
     def _leader_outputs(payload):
-        """A virtual leader broadcasts position, velocity, yaw: its outputs from those."""
+        """A virtual leader broadcasts position, velocity, acceleration and yaw: its
+        outputs (path angle and course) and their rates from those, all at the send time.
+
+        theta = atan2(v_z, h) and psi = pi/2 - atan2(v_y, v_x), h = |(v_x, v_y)|, so
+        theta' = (h a_z - v_z h') / (h^2 + v_z^2), h' = (v_x a_x + v_y a_y) / h, and
+        psi' = -(v_x a_y - v_y a_x) / h^2 (on the helix: -U/R, counter-clockwise)."""
         if "y" in payload or "v" in payload:
             return payload.get("y"), payload.get("v")
         p, v = np.asarray(payload["position"], float), np.asarray(payload["velocity"], float)
+        a = np.asarray(payload.get("acceleration", np.zeros(3)), float)
         horizontal = math.hypot(v[0], v[1])
         theta = math.atan2(v[2], horizontal)                 # climb: nose up (Fossen +)
         psi = math.pi / 2 - math.atan2(v[1], v[0])            # compass course
-        return np.array([*p, theta, psi]), np.array([*v, 0.0, 0.0])
+        theta_dot = psi_dot = 0.0
+        if horizontal > 1e-6:                                 # rates undefined at rest
+            h_dot = (v[0] * a[0] + v[1] * a[1]) / horizontal
+            theta_dot = (horizontal * a[2] - v[2] * h_dot) / (horizontal ** 2 + v[2] ** 2)
+            psi_dot = -(v[0] * a[1] - v[1] * a[0]) / horizontal ** 2
+        return np.array([*p, theta, psi]), np.array([*v, theta_dot, psi_dot])
 
     def __call__(self, obs: Observation, inbox) -> Command:
         g, t = self.gains, obs.t
