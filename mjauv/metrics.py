@@ -131,20 +131,21 @@ def observer(t, estimate, truth, band=None, final_window=5.0):
     return out
 
 
-def path_following(t, cross_track, along_track=None, final_window=5.0) -> dict:
+def path_following(t, cross_track, along_track=None) -> dict:
     """Summary of the path-following errors that a law logs (cross_track_error,
-    along_track_error; (K, n), m, NaN for a vehicle that logs none): the largest |error|
-    over the vehicles in the last ``final_window`` s, and the RMS over vehicles and run."""
+    along_track_error; (K, n), m, NaN for a vehicle that logs none): the median and the
+    95th percentile of |error| over the vehicles and the whole run.  Percentiles, not the
+    last seconds: a path that ends before the run does (a search mission) leaves the
+    vehicles off its end, and the joining transient is a few per cent of a long run."""
     out = {}
     for name, e in (("cross_track_error", cross_track), ("along_track_error", along_track)):
         if e is None:
             continue
         e = np.abs(np.asarray(e, float))
-        if not np.isfinite(e).any():
-            continue
-        final = e[t >= t[-1] - final_window]
-        out[f"{name}_final"] = float(np.nanmax(final)) if np.isfinite(final).any() else None
-        out[f"{name}_rms"] = float(np.sqrt(np.nanmean(e ** 2)))
+        e = e[np.isfinite(e)]
+        if e.size:
+            out[f"{name}_median"] = float(np.median(e))
+            out[f"{name}_p95"] = float(np.percentile(e, 95))
     return out
 
 

@@ -117,15 +117,14 @@ def test_bad_gains_are_one_line_errors(gain, value):
 
 
 def test_path_following_metrics():
-    """The summary's cross- and along-track errors: the largest |error| over the last 5 s,
-    and the RMS over vehicles and run, NaN (a vehicle that logs none) left out."""
+    """The summary's cross- and along-track errors: median and 95th percentile of |error|
+    over vehicles and run, NaN (a vehicle that logs none) left out."""
     from mjauv.metrics import path_following
-    t = np.arange(0.0, 20.0, 0.1)
-    cross = np.stack([np.where(t < 10, 4.0, 0.5), np.full_like(t, np.nan)], axis=1)
-    cross[-3, 0] = -0.8
+    t = np.arange(0.0, 20.0, 0.1)                                   # 200 rows
+    cross = np.stack([np.where(t < 2, 40.0, 0.5), np.full_like(t, np.nan)], axis=1)
+    cross[-3:, 0] = -30.0                                            # off the path's end
     m = path_following(t, cross, np.zeros_like(cross))
-    assert m["cross_track_error_final"] == 0.8
-    want = np.sqrt(np.mean(np.abs(cross[:, 0]) ** 2))
-    assert np.isclose(m["cross_track_error_rms"], want)
-    assert m["along_track_error_final"] == 0.0 and m["along_track_error_rms"] == 0.0
+    assert m["cross_track_error_median"] == 0.5                      # 177 of 200 rows
+    assert m["cross_track_error_p95"] == np.percentile(np.abs(cross[:, 0]), 95) == 40.0
+    assert m["along_track_error_median"] == 0.0 and m["along_track_error_p95"] == 0.0
     assert path_following(t, np.full_like(cross, np.nan)) == {}

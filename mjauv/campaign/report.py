@@ -38,8 +38,8 @@ METRIC_UNITS = {
     "coverage": "fraction", "collisions": "count",
     "first_connected_time": "s", "disconnected_time_after_first": "s",
     "disconnections": "count", "link_breaks": "count",
-    "cross_track_error_final": "m", "cross_track_error_rms": "m",
-    "along_track_error_final": "m", "along_track_error_rms": "m",
+    "cross_track_error_median": "m", "cross_track_error_p95": "m",
+    "along_track_error_median": "m", "along_track_error_p95": "m",
     "control_effort": "s", "saturation_time": "s", "saturation_time_max": "s",
     "wall_time_s": "s",
 }
