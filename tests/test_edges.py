@@ -27,19 +27,25 @@ def mjauv(*args, cwd, timeout=120):
                           env=env, capture_output=True, text=True, timeout=timeout)
 
 
-@pytest.fixture
-def small_disk(tmp_path):
-    """A 1 MB tmpfs (root only; skipped where mounting is not allowed)."""
-    folder = tmp_path / "disk"
+def _tmpfs(folder, options):
+    """Mount a tmpfs with ``options`` on ``folder`` for the test (root only; the test is
+    skipped where mounting is not allowed)."""
     folder.mkdir()
-    p = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(folder)],
+    p = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(folder)],
                        capture_output=True, text=True)
     if p.returncode != 0:
-        pytest.skip(f"cannot mount a small tmpfs here: {p.stderr.strip() or p.returncode}")
+        pytest.skip(f"cannot mount a tmpfs ({options}) here: "
+                    f"{p.stderr.strip() or p.returncode}")
     try:
         yield folder
     finally:
         subprocess.run(["umount", "-l", str(folder)], capture_output=True)
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 1 MB tmpfs."""
+    yield from _tmpfs(tmp_path / "disk", "size=1m")
 
 
 def _fill(folder, leave):
@@ -164,16 +170,8 @@ def test_colliding_outputs_are_refused_before_the_run(flags, expected, tmp_path,
 # ------------------------------------------------------------------ item 5: before the run
 @pytest.fixture
 def read_only(tmp_path):
-    folder = tmp_path / "ro"
-    folder.mkdir()
-    p = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k,ro", "tmpfs", str(folder)],
-                       capture_output=True, text=True)
-    if p.returncode != 0:
-        pytest.skip(f"cannot mount a read-only tmpfs here: {p.stderr.strip()}")
-    try:
-        yield folder
-    finally:
-        subprocess.run(["umount", "-l", str(folder)], capture_output=True)
+    """A read-only tmpfs."""
+    yield from _tmpfs(tmp_path / "ro", "size=64k,ro")
 
 
 def test_plots_into_a_read_only_folder_are_refused_before_the_run(tmp_path, read_only, capfd,
