@@ -156,8 +156,15 @@ DEMO = str(_resources.demo_scenario())
 
 
 def _run_parsers(sub):
-    p = sub.add_parser("run", help="run a scenario file (default: the bundled demo)")
-    p.add_argument("file", nargs="?", default=None, help="scenario TOML")
+    p = sub.add_parser(
+        "run", help="run a scenario file (default: the bundled demo)",
+        description="Run a scenario.  Without FILE, the bundled demo "
+        "(demo_leader_follower); a bundled scenario can be named without its path "
+        "(mjauv run flocking; mjauv list shows them).  Exit codes: 0 the run finished and "
+        "every [expect] held, 1 an expectation failed, the run diverged or an output could "
+        "not be written, 2 bad input (one line naming the file and key), 130 interrupted.")
+    p.add_argument("file", nargs="?", default=None,
+                   help="scenario TOML, or a bundled scenario's name (default: the demo)")
     p.add_argument("--out", metavar="RRD", help="Rerun recording (default: <scenario>.rrd)")
     p.add_argument("--summary", metavar="JSON", help="write the summary JSON here")
     p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
@@ -346,7 +353,7 @@ def _run_scenario(args) -> int:
     from mjauv import recording
     from mjauv.scenario import load_scenario
 
-    path = args.file or DEMO
+    path = _scenario_path(args.file)
     _check_input(path)
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         raise MjauvError(f"--duration must be a number > 0, got {args.duration}")
@@ -580,17 +587,42 @@ def _plot(args) -> int:
     return 0
 
 
+def _scenario_path(name):
+    """A scenario argument as a path: the demo when left out; a bare name (no folder, no
+    .toml) that is not a file here is a bundled scenario."""
+    if name is None:
+        return DEMO
+    bundled = os.path.join(SCENARIOS, f"{name}.toml")
+    if (os.sep not in name and "/" not in name and not name.endswith(".toml")
+            and not os.path.exists(name) and os.path.isfile(bundled)):
+        return bundled
+    return name
+
+
 def _list(args) -> int:
+    import tomllib
+
     from mjauv import controllers, vehicles
-    print("scenarios:")
-    # relative to the working folder when under it (the repository root: scenarios/...),
-    # else where the installed package keeps them
+    # paths relative to the working folder when under it (the repository root:
+    # scenarios/...), else where the installed package keeps them: either works from here
     here = os.getcwd()
-    for f in sorted(os.listdir(SCENARIOS)) if os.path.isdir(SCENARIOS) else []:
-        if f.endswith(".toml"):
-            path = os.path.join(SCENARIOS, f)
+    for title, folder in (("scenarios", SCENARIOS),
+                          ("campaigns", str(_resources.campaigns_dir()))):
+        print(f"{title} (mjauv {'run NAME' if title == 'scenarios' else 'campaign PATH'}):")
+        for f in sorted(os.listdir(folder)) if os.path.isdir(folder) else []:
+            if not f.endswith(".toml"):
+                continue
+            path = os.path.join(folder, f)
             inside = os.path.commonpath([here, path]) == here
-            print(f"  {os.path.relpath(path, here) if inside else path}")
+            try:
+                with open(path, "rb") as fh:
+                    data = tomllib.load(fh)
+                table = data.get("scenario" if title == "scenarios" else "campaign", {})
+                about = table.get("description", "")
+            except (OSError, tomllib.TOMLDecodeError):
+                about = ""
+            print(f"  {f[:-5]:<28} {about}")
+            print(f"  {'':<28} {os.path.relpath(path, here) if inside else path}")
     print("controllers:")
     for c in controllers.available():
         print(f"  {c}")
@@ -675,13 +707,25 @@ def _print_cert(c):
               f"{c['P_min_eig'][i]:.4g}, Psi = diag({', '.join(f'{p:.4g}' for p in c['psi'][i])})")
 
 
+def _version() -> str:
+    import mujoco
+
+    import mjauv
+    return f"mjauv {mjauv.__version__} (mujoco {mujoco.__version__})"
+
+
 def main(argv=None) -> int:
-    parser = _Parser(prog="mjauv", description="MuJoCo testbed for multi-AUV formation control")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser = _Parser(prog="mjauv", description="MuJoCo testbed for multi-AUV formation "
+                     "control.  mjauv COMMAND --help describes each command.")
+    parser.add_argument("--version", action="version", version=_version())
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     _run_parsers(sub)
     _campaign_parser(sub)
     _maneuver_parser(sub)
     args = parser.parse_args(argv)
+    if args.command is None:                # bare `mjauv`: what there is to do
+        parser.print_help()
+        return 0
     previous = _catch_signals()
     try:
         code = _dispatch(args)

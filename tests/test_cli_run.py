@@ -422,3 +422,30 @@ def test_progress_bar_only_on_a_terminal(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\r") == 3 and "\n" not in err          # 0 %, 50 %, 100 %: redrawn
     assert err.endswith("[#########################] 100%  t =     1.0 s")
+
+
+def test_the_cli_explains_itself(capsys):
+    """Bare `mjauv` lists the commands, --version names the versions, `run --help` says
+    that leaving out the file runs the demo and lists the exit codes."""
+    from mjauv.cli import main
+    assert main([]) == 0
+    out = capsys.readouterr().out
+    for command in ("run", "campaign", "validate", "list", "maneuver", "plot"):
+        assert f"    {command}" in out
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0 and capsys.readouterr().out.startswith("mjauv 0.1.0 (mujoco ")
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "Without FILE, the bundled demo" in text and "Exit codes: 0" in text
+
+
+def test_a_bundled_scenario_by_name(tmp_path, monkeypatch, capsys):
+    from mjauv.cli import main
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "flocking", "--duration", "1", "--no-record", "--quiet",
+                 "--summary", "s.json"]) in (0, 1)
+    assert json.loads((tmp_path / "s.json").read_text())["scenario"] == "flocking"
+    assert main(["run", "no_such_scenario"]) == 2
+    assert "no_such_scenario: no such scenario file" in capsys.readouterr().err

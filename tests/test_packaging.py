@@ -103,6 +103,10 @@ def test_list_prints_paths_that_work_from_anywhere(tmp_path, monkeypatch, capsys
     monkeypatch.chdir(tmp_path)
     assert cli.main(["list"]) == 0
     out = capsys.readouterr().out
-    listed = [line.strip() for line in out.split("controllers:")[0].splitlines()[1:]]
+    head = out.split("controllers:")[0]
+    listed = [line.strip() for line in head.splitlines() if line.strip().endswith(".toml")]
     assert os.path.basename(cli.DEMO) in {os.path.basename(p) for p in listed}
     assert all(os.path.isfile(p) for p in listed), listed
+    assert any("/campaigns/" in p for p in listed)
+    # each with its name and description (mjauv run NAME takes the name)
+    assert "demo_leader_follower" in head and "Leader-follower echelon" in head
