@@ -19,8 +19,11 @@ import uuid
 
 from mjauv.errors import MjauvError
 
-# workers run single-threaded numerics: one run per core, no oversubscription
-WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+# workers run single-threaded numerics: one run per core, no oversubscription; and no
+# statistical profiler (Dask samples the running thread's stack every 10 ms, which costs a
+# GIL-bound run a fifth of its speed)
+WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+              "DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False"}
 
 
 class WorkerMismatch(Exception):
