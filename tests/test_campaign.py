@@ -434,3 +434,16 @@ def test_recordings_on_request_and_figures(tmp_path, serial_small):
     written = sorted(p.name for p in (tmp_path / "fig").iterdir())
     assert "success_map.png" in written and "formation_error_final_cdf.png" in written
     assert all((tmp_path / "fig" / n).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for n in written)
+
+
+def test_every_bundled_campaign_is_valid():
+    """Each file in campaigns/ names existing scenarios and keys, and every run of it
+    materialises and validates (the conformance check of the bundled campaigns)."""
+    from mjauv import _resources
+    from mjauv.campaign import load_campaign
+    files = sorted(_resources.campaigns_dir().glob("*.toml"))
+    assert len(files) >= 6
+    for path in files:
+        campaign = load_campaign(path)
+        check_runs(campaign, build=False)
+        assert campaign.total_runs >= 20, path.name
