@@ -447,3 +447,17 @@ def test_every_bundled_campaign_is_valid():
         campaign = load_campaign(path)
         check_runs(campaign, build=False)
         assert campaign.total_runs >= 20, path.name
+
+
+def test_a_folder_replans_after_its_files_are_gone(tmp_path):
+    """campaign.json keeps copies of the scenarios: show works once the originals moved."""
+    import shutil
+    from mjauv.campaign import show_run
+    (tmp_path / "sc").mkdir()
+    shutil.copy(DEMO, tmp_path / "sc" / "base.toml")
+    path = _write(tmp_path, {"campaign": {"scenario": "sc/../sc/base.toml", "runs": 1,
+                                          "duration": 2.0}, "set": {"expect": {}}})
+    run_campaign(str(path), str(tmp_path / "out"), serial=True, record=False)
+    shutil.rmtree(tmp_path / "sc")
+    shown = show_run(str(tmp_path / "out"), 0)
+    assert "[[vehicles]]" in open(shown).read()

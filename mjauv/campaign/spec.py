@@ -14,6 +14,7 @@ from __future__ import annotations
 import copy
 import math
 import numbers
+import os
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -418,7 +419,9 @@ class _ScenarioReader:
             candidate = _resources.scenarios_dir() / f"{text}.toml"
         else:
             candidate = Path(self.base_dir) / text
-        path = str(candidate.resolve()) if candidate.exists() else str(candidate)
+        # the key of a copy in `sources` (a campaign folder re-planned after the original
+        # files moved): the resolved path when the file exists, else the normalised one
+        path = str(candidate.resolve()) if candidate.exists() else os.path.abspath(candidate)
         if path not in self.sources:
             if not Path(path).exists():
                 raise self.ctx.error(key, f"no such scenario file {path!r}", show_value=False)
