@@ -432,12 +432,7 @@ class _Campaign:
                 left.text(0.5, y, f"no pairs ({c['pairs_dropped']} dropped)", fontsize=7,
                           color="0.4", ha="center", va="center",
                           transform=left.get_yaxis_transform())
-            if c.get("mean_difference") is not None:
-                ci = c.get("t_interval")
-                err = (None if ci is None else
-                       [[c["mean_difference"] - ci[0]], [ci[1] - c["mean_difference"]]])
-                left.errorbar([c["mean_difference"]], [y], xerr=err, color="black",
-                              marker="D", ms=5, capsize=4, lw=0, elinewidth=1.5)
+            _mean_with_interval(left, c, y)
             right.scatter(b, v, s=14, color=col, alpha=0.75, lw=0)
         left.axvline(0.0, color="0.4", lw=1.0)
         left.set_yticks(range(len(rows)), [lab for lab, *_ in rows][::-1], fontsize=fontsize)
@@ -479,12 +474,7 @@ class _Campaign:
                          color="C0", alpha=0.7, lw=0, label=baseline if r == 0 else None)
             left.scatter(v, y + 0.17 + jitter.uniform(-0.08, 0.08, len(v)), s=14,
                          color="C1", alpha=0.7, lw=0, label=variant if r == 0 else None)
-            if c.get("mean_difference") is not None:
-                ci = c.get("t_interval")
-                err = (None if ci is None else
-                       [[c["mean_difference"] - ci[0]], [ci[1] - c["mean_difference"]]])
-                right.errorbar([c["mean_difference"]], [y], xerr=err, color="black",
-                               marker="D", ms=5, capsize=4, lw=0, elinewidth=1.5)
+            _mean_with_interval(right, c, y)
         left.set_yticks(range(len(rows)), [lab for lab, *_ in rows][::-1], fontsize=8)
         left.set_ylim(-0.6, len(rows) - 0.4)
         left.set_xlabel(metric_label(metric))
@@ -497,3 +487,14 @@ class _Campaign:
         right.set_title("difference of means with its 95 % Welch t interval",
                         fontsize=10)
         right.grid(alpha=0.3, axis="x")
+
+
+def _mean_with_interval(ax, c, y):
+    """A comparison's mean difference at height y, with its t interval as an error bar."""
+    if c.get("mean_difference") is None:
+        return
+    ci = c.get("t_interval")
+    err = (None if ci is None else
+           [[c["mean_difference"] - ci[0]], [ci[1] - c["mean_difference"]]])
+    ax.errorbar([c["mean_difference"]], [y], xerr=err, color="black", marker="D", ms=5,
+                capsize=4, lw=0, elinewidth=1.5)
