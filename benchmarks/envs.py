@@ -1,33 +1,37 @@
 """Steps per second of the learning environments against ``mjauv run`` on one scenario.
 
-Usage: python benchmarks/envs.py [--json] [--quick] [--repeat N] [--duration S]
-                                 [--scenario FILE]
+Usage: python benchmarks/envs.py [--json] [--quick] [--repeat N] [--chunk K]
+                                 [--duration S] [--scenario FILE]
 
 On the bundled demo (scenarios/demo_leader_follower.toml; 60 s simulated by default, 600
-control periods) it times, ``--repeat`` times each (default 9) and interleaved, so a
-slow spell of the shared machine hits every case alike:
+control periods) it steps, ``--repeat`` times (default 9), a Simulation as ``mjauv run``
+does (``step_control()``, one control period) and an environment on the same scenario
+and seed side by side, ``--chunk`` periods (default 20) of one, then as many of the
+other, to the end of the episode:
 
-* ``run``: ``Simulation(scenario).run()``, what ``mjauv run`` does (the model build
-  excluded, as it is from the envs' steps);
-* ``gym``: ``make_gym_env(scenario)`` stepped with a zero action for the whole episode
-  (``reset()`` excluded: it builds the Simulation);
-* ``residual``: the same with ``residual=True`` (a zero residual: the scripted run).
+* ``run``: ``Simulation(scenario)``, what ``mjauv run`` does period by period;
+* ``gym``: ``make_gym_env(scenario)`` stepped with a zero action (the learner's propeller
+  at half speed, its fins neutral: its own physics, not its law's);
+* ``residual``: the same with ``residual=True`` (a zero residual: the law's own run, so
+  physics, sensors, channel and laws are those of the run to the bit).
 
-``overhead`` is the interface's extra wall time over the run's, ``wall(env) / wall(run)
-- 1`` for the run and the env episodes timed back to back in one repeat, the median over
-the repeats (target: at most 0.15).  On a virtual machine whose speed drifts by tens of
-per cent over seconds, a pair timed together sees the same speed, where the fastest
-repeat of each case (``overhead_fastest``, as with ``timeit``) may come from different
-spells.  The same from the process's CPU time is given too (``cpu_overhead``).  One step
-is one control period either way, with the same seed, so both do the same physics,
-sensors, channel and laws; the env adds the observation vector, the reward and the
-action mapping.
+The builds and ``reset()`` are excluded.  ``overhead`` is the interface's extra wall time
+over the run's: for each pair of chunks timed back to back, ``wall(env) / wall(run) - 1``,
+the median over all pairs (``overhead_quartiles``: their 25th and 75th percentiles;
+target: at most 0.15).  On a virtual machine whose speed drifts by tens of per cent over
+seconds, chunks of a few milliseconds timed together see the same speed, where whole
+episodes timed one after the other do not.  ``control`` is the same pairing of two
+Simulations of the run: the method's own bias (0 ideally).  One step is one control
+period; the env adds the observation vector, the reward, the action mapping and the
+split of the period around the agents' actions.  ``steps_per_s``: steps over the summed
+chunk times of the fastest repeat.
 
 The vector-env speed-up: ``gymnasium.vector.AsyncVectorEnv`` with 2 worker processes
 (each its own Simulation) against one env in this process, in environment steps per
-second summed over the workers (both fastest of 3).  On a 2-core machine 2.0 is the
-ceiling; the workers' pipes cost a little and any other load on the machine takes its
-share.  Also given: AsyncVectorEnv with 1 worker (the pipe's cost alone).
+second summed over the workers (fastest of 3 episodes, against the fastest 3 of the
+in-process env's).  On a 2-core machine 2.0 is the ceiling; the workers' pipes cost a
+little and any other load on the machine takes its share.  Also given: AsyncVectorEnv
+with 1 worker (the pipe's cost alone).
 
 A measurement, not a test: the target is reported as met or not; exit code 0.
 """
@@ -48,27 +52,65 @@ DEMO = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
 TARGETS = {"overhead_max": 0.15}
 
 
-def time_run(sc):
-    """(control periods, wall s, CPU s) of Simulation.run()."""
+def paired_episode(sc, path, duration, residual, chunk):
+    """One episode of ``Simulation(sc)`` and of the env (``residual``: None for a second
+    Simulation, the control) stepped ``chunk`` periods at a time by turns: (steps, run's
+    summed wall s, the other's summed wall s, [other / run per full pair of chunks])."""
+    clock = time.perf_counter
     sim = Simulation(sc)
-    t0, c0 = time.perf_counter(), time.process_time()
-    sim.run()
-    return sim._period, time.perf_counter() - t0, time.process_time() - c0
-
-
-def time_env(path, duration, seed, residual):
-    """(steps, wall s, CPU s) of one episode of the gym env with a zero action."""
-    env = make_gym_env(path, residual=residual, duration=duration)
-    try:
-        env.reset(seed=seed)
+    if residual is None:
+        other, env = Simulation(sc), None
+        step = other.step_control
+    else:
+        env = make_gym_env(path, residual=residual, duration=duration)
+        env.reset(seed=sc.simulation.seed)
         zero = np.zeros(env.action_space.shape, np.float32)
-        steps, done = 0, False
-        t0, c0 = time.perf_counter(), time.process_time()
-        while not done:
+
+        def step():
             _, _, term, trunc, _ = env.step(zero)
-            steps += 1
-            done = term or trunc
-        return steps, time.perf_counter() - t0, time.process_time() - c0
+            return not (term or trunc)
+    try:
+        steps, wall_run, wall_other, ratios = 0, 0.0, 0.0, []
+        going = True
+        while going:
+            t0 = clock()
+            k = 0
+            while k < chunk and sim.step_control():
+                k += 1
+            t1 = clock()
+            j = 0
+            while j < k:
+                j += 1
+                if not step():             # the env's episode ended (at the duration)
+                    break
+            t2 = clock()
+            going = j == k == chunk
+            steps, wall_run, wall_other = steps + j, wall_run + t1 - t0, wall_other + t2 - t1
+            if j == k == chunk:
+                ratios.append((t2 - t1) / (t1 - t0))
+        return steps, wall_run, wall_other, ratios
+    finally:
+        if env is not None:
+            env.close()
+
+
+def time_single(path, duration, seed, repeat):
+    """Environment steps per second of one gym env in this process stepped with a zero
+    action for ``periods - 1`` steps, as ``time_vector`` steps (the fastest of
+    ``repeat`` episodes, reset excluded)."""
+    env = make_gym_env(path, duration=duration)
+    try:
+        periods = int(round(duration * load_scenario(path).simulation.control_rate))
+        zero = np.zeros(env.action_space.shape, np.float32)
+        best = None
+        for k in range(repeat):
+            env.reset(seed=seed + k)
+            t0 = time.perf_counter()
+            for _ in range(periods - 1):
+                env.step(zero)
+            wall = time.perf_counter() - t0
+            best = wall if best is None else min(best, wall)
+        return (periods - 1) / best
     finally:
         env.close()
 
@@ -100,47 +142,41 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--quick", action="store_true", help="10 s episodes, twice (smoke test)")
-    ap.add_argument("--repeat", type=int, default=9, help="runs per case; the fastest counts")
+    ap.add_argument("--repeat", type=int, default=9, help="episodes per case")
+    ap.add_argument("--chunk", type=int, default=20,
+                    help="control periods of one case before the other's")
     ap.add_argument("--duration", type=float, default=60.0, help="simulated s per episode")
     ap.add_argument("--scenario", default=DEMO, help="scenario file (default: the demo)")
     args = ap.parse_args()
     duration = 10.0 if args.quick else args.duration
     repeat = 2 if args.quick else max(1, args.repeat)
+    chunk = max(1, args.chunk)
     path = args.scenario
     sc = load_scenario(path, duration=duration)
-    seed = sc.simulation.seed
-    walls = {"run": [], "gym": [], "residual": []}
-    cpus = {k: [] for k in walls}
+    cases = {"control": None, "gym": False, "residual": True}
+    ratios = {k: [] for k in cases}
+    rate = {k: 0.0 for k in ("run", *cases)}
     steps = {}
-    time_run(sc)                                   # warm-up: imports, first model build
+    paired_episode(sc, path, duration, True, chunk)     # warm-up: imports, first builds
     for _ in range(repeat):
-        steps["run"], wall, cpu = time_run(sc)
-        walls["run"].append(wall)
-        cpus["run"].append(cpu)
-        for kind, residual in (("gym", False), ("residual", True)):
-            steps[kind], wall, cpu = time_env(path, duration, seed, residual)
-            walls[kind].append(wall)
-            cpus[kind].append(cpu)
-    rate = {k: steps[k] / min(v) for k, v in walls.items()}
-    median = {k: steps[k] / float(np.median(v)) for k, v in walls.items()}
-    cpu_rate = {k: steps[k] / min(v) for k, v in cpus.items()}
-
-    def paired(times, k):                        # per repeat: the env's episode / the run's
-        ratio = np.array(times[k]) / steps[k] / (np.array(times["run"]) / steps["run"])
-        return float(np.median(ratio)) - 1.0
-
-    overhead = {k: paired(walls, k) for k in ("gym", "residual")}
-    fastest = {k: rate["run"] / rate[k] - 1.0 for k in ("gym", "residual")}
-    cpu_overhead = {k: paired(cpus, k) for k in ("gym", "residual")}
+        for kind, residual in cases.items():
+            n, wall_run, wall_other, r = paired_episode(sc, path, duration, residual, chunk)
+            steps[kind] = n
+            ratios[kind] += r
+            rate["run"] = max(rate["run"], n / wall_run)
+            rate[kind] = max(rate[kind], n / wall_other)
+    overhead = {k: float(np.median(ratios[k])) - 1.0 for k in ("gym", "residual")}
+    quartiles = {k: [float(q) - 1.0 for q in np.percentile(ratios[k], [25, 75])]
+                 for k in ("gym", "residual")}
+    control = float(np.median(ratios["control"])) - 1.0
     vec_repeat = 2 if args.quick else 3
-    single = max(steps["gym"] / w for w in walls["gym"][:vec_repeat])
-    async1 = time_vector(path, duration, seed, 1, vec_repeat)
-    async2 = time_vector(path, duration, seed, 2, vec_repeat)
+    single = time_single(path, duration, sc.simulation.seed, vec_repeat)
+    async1 = time_vector(path, duration, sc.simulation.seed, 1, vec_repeat)
+    async2 = time_vector(path, duration, sc.simulation.seed, 2, vec_repeat)
     met = {"overhead_max": max(overhead.values()) <= TARGETS["overhead_max"]}
-    out = {"scenario": sc.name, "duration": duration, "repeat": repeat, "steps": steps,
-           "steps_per_s": rate, "steps_per_s_median": median, "overhead": overhead,
-           "overhead_fastest": fastest,
-           "cpu_steps_per_s": cpu_rate, "cpu_overhead": cpu_overhead,
+    out = {"scenario": sc.name, "duration": duration, "repeat": repeat, "chunk": chunk,
+           "pairs": len(ratios["gym"]), "steps": steps["gym"], "steps_per_s": rate,
+           "overhead": overhead, "overhead_quartiles": quartiles, "control": control,
            "vector": {"single_env_steps_per_s": single, "async_1_steps_per_s": async1,
                       "async_2_steps_per_s": async2, "speedup_2_workers": async2 / single,
                       "cpus": os.cpu_count()},
@@ -148,16 +184,16 @@ def main():
     if args.json:
         print(json.dumps(out))
         return
-    print(f"{sc.name}, {duration:g} s simulated ({steps['run']} control periods), "
-          f"fastest of {repeat}")
-    print(f"{'':>24} {'steps/s':>9} {'median':>9} {'overhead':>9} {'fastest':>9} "
-          f"{'CPU':>9}")
-    print(f"{'mjauv run':>24} {rate['run']:9.0f} {median['run']:9.0f}")
+    print(f"{sc.name}, {duration:g} s simulated ({steps['gym']} control periods), "
+          f"{repeat} episodes a case in pairs of {chunk}-period chunks "
+          f"({len(ratios['gym'])} pairs)")
+    print(f"{'':>24} {'steps/s':>9} {'overhead':>9} {'quartiles':>15}")
+    print(f"{'mjauv run':>24} {rate['run']:9.0f}")
     for k, label in (("gym", "gym env, zero action"), ("residual", "residual, zero action")):
-        print(f"{label:>24} {rate[k]:9.0f} {median[k]:9.0f} {overhead[k]:9.3f} "
-              f"{fastest[k]:9.3f} {cpu_overhead[k]:9.3f}")
-    print("(overhead: median over the repeats of env / run timed back to back; fastest: "
-          "of the fastest repeats; CPU: the paired median in CPU time)")
+        lo, hi = quartiles[k]
+        print(f"{label:>24} {rate[k]:9.0f} {overhead[k]:9.3f} {lo:7.3f} {hi:7.3f}")
+    print(f"(overhead: median over the pairs of env / run - 1; control, run against run: "
+          f"{control:.3f})")
     v = out["vector"]
     print(f"AsyncVectorEnv: 2 workers {v['async_2_steps_per_s']:.0f} steps/s, 1 worker "
           f"{v['async_1_steps_per_s']:.0f}, one env in-process {single:.0f}: speed-up "

@@ -366,6 +366,23 @@ def test_divergence_distance_terminates():
         env.close()
 
 
+def test_nan_action_ends_the_episode_with_the_last_observation():
+    """A NaN action is a non-finite command: the Simulation stops before the physics, the
+    episode terminates and the agent sees again the last observation (finite, float32)."""
+    env = make_gym_env(DEMO, duration=5.0)
+    try:
+        env.reset(seed=0)
+        for _ in range(3):
+            last, *_ = env.step(np.zeros(3, np.float32))
+        obs, r, term, trunc, info = env.step(np.full(3, np.nan, np.float32))
+        assert term and not trunc
+        assert "non-finite command" in info["termination"]
+        assert obs.dtype == np.float32 and np.array_equal(obs, last)
+        assert obs is not last and np.isfinite(r)
+    finally:
+        env.close()
+
+
 def test_collision_terminates():
     """Two hulls started overlapping (0.1 m apart, 0.19 m diameter): the first step
     reports the contact and ends the episode."""

@@ -27,7 +27,7 @@ from mjauv.errors import MjauvError
 @dataclass
 class Step:
     """What every agent gets after a step (or a reset: no rewards, not done)."""
-    observations: dict     # agent -> float64 vector (ObservationLayout)
+    observations: dict     # agent -> vector (ObservationLayout) of the Fleet's dtype
     rewards: dict          # agent -> float
     terminated: bool       # collision or divergence: every agent
     truncated: bool        # the scenario's duration reached
@@ -72,12 +72,13 @@ class Fleet:
     """Episodes of ``scenario`` with the vehicles ``learners`` (indices) learning.
 
     ``reset(seed)`` and ``step(actions)`` (vehicle name -> action in [-1, 1]) return a
-    Step.  ``layouts`` and ``action_maps`` (by vehicle name) give the spaces; they are
-    read from a Simulation built once here."""
+    Step, its observations new arrays of ``dtype``.  ``layouts`` and ``action_maps`` (by
+    vehicle name) give the spaces; they are read from a Simulation built once here."""
 
-    def __init__(self, scenario, learners: list[int], config: EnvConfig):
+    def __init__(self, scenario, learners: list[int], config: EnvConfig,
+                 dtype=np.float64):
         from mjauv.simulation import Simulation
-        self.scenario, self.config = scenario, config
+        self.scenario, self.config, self.dtype = scenario, config, dtype
         self.learners = list(learners)
         probe = Simulation(scenario)
         self.names = [probe.w.names[i] for i in self.learners]
@@ -90,6 +91,10 @@ class Fleet:
         self.action_maps = {probe.w.names[i]: action_map(scenario.vehicles[i].model,
                                                          probe.ctrl_limit[i])
                             for i in self.learners}
+        w = config.reward
+        self._weights = (w.formation, w.effort, w.separation, w.separation_distance,
+                         w.connectivity, w.collision)
+        self._reach = scenario.communication.range
         self.simulation = None
         self._episode = None
 
@@ -101,8 +106,14 @@ class Fleet:
         sim = Simulation(self.scenario, seed=seed)
         self.simulation = sim
         self._episode = _Episode(sim, self.learners, self.config, self.action_maps)
-        self._pos_rows = sim.w.qpos_adr[:, None] + np.arange(3)
+        self._pos_adr = [int(a) for a in sim.w.qpos_adr]     # each hull's x, y, z in qpos
+        self._ctrl = sim.data.ctrl         # a view of mjData's (MjData's getter makes one)
         self._offsets = sim.offsets.tolist()
+        n = sim.n              # the pairs of hulls, and each hull's among them (j ascending)
+        self._pairs = ([(a, b) for a in range(n) for b in range(a + 1, n)]
+                       if n <= _PAIRWISE else None)
+        self._pairs_of = {i: [k for k, pair in enumerate(self._pairs) if i in pair]
+                          for i in self.learners} if self._pairs is not None else None
         self._effort_rows = {i: [(int(r), float(lim)) for r, lim in
                                  zip(sim.ctrl_index[i], sim.ctrl_limit[i], strict=True)
                                  if r >= 0] for i in self.learners}
@@ -128,23 +139,24 @@ class Fleet:
         if self._episode is None or self._done:
             raise MjauvError("step() after the episode ended: call reset() first")
         sim = self.simulation
-        unknown = [a for a in actions if a not in self.names]
-        if unknown:
-            raise MjauvError(f"step(): unknown agent {unknown[0]!r}; the agents are: "
-                             f"{', '.join(self.names)}")
-        commands = {}
-        for i, name in zip(self.learners, self.names, strict=True):
-            if name not in actions:
-                raise MjauvError(f"step(): no action for agent {name!r}")
-            commands[i] = actions[name]
+        try:
+            commands = {i: actions[name] for i, name in zip(self.learners, self.names,
+                                                           strict=True)}
+        except (KeyError, TypeError):
+            commands = None
+        if commands is None or len(actions) != len(commands):
+            _check_actions(actions, self.names)
         try:
             state = self._episode.advance(commands)
         except BaseException:                  # the run failed: this episode is over
             self._done = True
             self.close()
             raise
-        positions = sim.data.qpos[self._pos_rows]
-        p = positions.tolist()
+        if state is not None:              # the period begun: its hull positions (xpos)
+            p = sim._period_positions.tolist()
+        else:                              # the run's end: the state after the last step
+            q = sim.data.qpos.tolist()
+            p = [q[a:a + 3] for a in self._pos_adr]
         errors = dict(zip(self.learners, formation_errors(sim, p, self.learners,
                                                           self._offsets), strict=True))
         reason = None
@@ -166,9 +178,8 @@ class Fleet:
         if state is None and sim.diverged is None:     # the run's end: the final state
             mujoco.mj_forward(sim.model, sim.data)
             state = (sim.observations(), None)
-        obs = self._observe(state) if state is not None else {
-            n: v.copy() for n, v in self._last.items()}
-        rewards, infos = self._rewards(sim, positions, p, errors, bool(new))
+        obs = self._observe(state if state is not None else (self._last, None))
+        rewards, infos = self._rewards(sim, p, errors, bool(new))
         if terminated:
             for info in infos.values():
                 info["termination"] = reason
@@ -189,22 +200,22 @@ class Fleet:
         for i, name in zip(self.learners, self.names, strict=True):
             if inboxes is not None:
                 heard_update(self._heard[i], inboxes[i])
-            out[name] = self.layouts[name].encode(obs_all[i], self._heard[i])
-        self._last = out
-        return dict(out)          # the APIs hand out copies (float32, split)
+            out[name] = self.layouts[name].encode(obs_all[i], self._heard[i], self.dtype)
+        self._last = obs_all      # a run that ends diverged repeats its last observations
+        return out
 
-    def _rewards(self, sim, positions, p, errors, collided):
-        """The agents' rewards and infos (docs/envs.md, Reward) at the end of a period.
-        Python floats for the few learners and hulls; numpy only for a fleet too wide to
-        be sure of its connectivity from its widest pair (or its bounding box)."""
-        w = self.config.reward
-        dt = self.dt
-        ctrl = sim.data.ctrl.tolist()
-        n = len(p)
-        if n <= _PAIRWISE:          # every pair's distance: the widest decides connectivity
-            gap = {(a, b): math.dist(p[a], p[b]) for a in range(n) for b in range(a + 1, n)}
-            widest = max(gap.values(), default=0.0)
-            if math.isnan(sum(gap.values())):        # as numpy: NaN wins
+    def _rewards(self, sim, p, errors, collided):
+        """The agents' rewards and infos (docs/envs.md, Reward) at the end of a period,
+        ``p`` every hull's position.  Python floats for the few learners and hulls; numpy
+        only for a fleet too wide to be sure of its connectivity from its widest pair (or
+        its bounding box)."""
+        w_formation, w_effort, w_separation, d_s, w_connectivity, w_collision = self._weights
+        dt, reach = self.dt, self._reach
+        pairs = self._pairs
+        if pairs is not None:       # every pair's distance: the widest decides connectivity
+            gap = [math.dist(p[a], p[b]) for a, b in pairs]
+            widest = max(gap, default=0.0)
+            if math.isnan(sum(gap)):                 # as numpy: NaN wins
                 widest = math.nan
         else:                       # no pair is farther apart than the bounding box
             gap = None
@@ -212,21 +223,26 @@ class Fleet:
             widest = math.dist((min(xs), min(ys), min(zs)), (max(xs), max(ys), max(zs)))
             if not math.isfinite(sum(xs) + sum(ys) + sum(zs)):   # Python's min skips NaN
                 widest = math.nan
-        reach = self.scenario.communication.range
         split = False
         if not widest < reach:
+            positions = np.array(p)
             d = np.sqrt(((positions[:, None] - positions[None]) ** 2).sum(axis=-1))
             split = not _connected(d < reach)
-        connectivity = -w.connectivity * float(split) * dt
-        collision = -w.collision * float(collided)
+        # each term 0 where it is not finite (a diverged run)
+        connectivity = -w_connectivity * float(split) * dt
+        collision = -w_collision * float(collided)
+        connectivity = connectivity if math.isfinite(connectivity) else 0.0
+        collision = collision if math.isfinite(collision) else 0.0
+        ctrl = self._ctrl.tolist()
         rewards, infos = {}, {}
+        t = sim.time
         for i, name in zip(self.learners, self.names, strict=True):
             effort = 0.0
             for row, limit in self._effort_rows[i]:      # (command / limit)^2, summed
                 u = ctrl[row] / limit
                 effort += u * u
             if gap is not None:
-                gaps = [gap[(j, i) if j < i else (i, j)] for j in range(n) if j != i]
+                gaps = [gap[k] for k in self._pairs_of[i]]
             else:
                 own = p[i]
                 gaps = [math.dist(own, q) for j, q in enumerate(p) if j != i]
@@ -234,23 +250,31 @@ class Fleet:
             if math.isnan(sum(gaps)):                   # as numpy's min: NaN wins
                 nearest = math.nan
             e = errors[i]
-            terms = {"formation": _finite(-w.formation * e * dt),
-                     "effort": _finite(-w.effort * effort * dt),
-                     "separation": _finite(-w.separation * max(0.0, w.separation_distance
-                                                                - nearest) * dt),
-                     "connectivity": _finite(connectivity),
-                     "collision": _finite(collision)}
-            rewards[name] = float(sum(terms.values()))
-            infos[name] = {"t": sim.time, "formation_error": e, "reward_terms": terms}
+            formation = -w_formation * e * dt
+            effort = -w_effort * effort * dt
+            separation = -w_separation * max(0.0, d_s - nearest) * dt
+            formation = formation if math.isfinite(formation) else 0.0
+            effort = effort if math.isfinite(effort) else 0.0
+            separation = separation if math.isfinite(separation) else 0.0
+            rewards[name] = formation + effort + separation + connectivity + collision
+            terms = {"formation": formation, "effort": effort, "separation": separation,
+                     "connectivity": connectivity, "collision": collision}
+            infos[name] = {"t": t, "formation_error": e, "reward_terms": terms}
         return rewards, infos
 
 
+def _check_actions(actions, names):
+    """Raise the error that a step's ``actions`` (agent -> action) deserve: an unknown
+    agent, or one without an action."""
+    unknown = [a for a in actions if a not in names]
+    if unknown:
+        raise MjauvError(f"step(): unknown agent {unknown[0]!r}; the agents are: "
+                         f"{', '.join(names)}")
+    missing = next(name for name in names if name not in actions)
+    raise MjauvError(f"step(): no action for agent {missing!r}")
+
+
 _PAIRWISE = 6      # up to this many hulls every pair's distance is cheaper than numpy
-
-
-def _finite(x: float) -> float:
-    """A reward term, 0 where it is not finite (a diverged run)."""
-    return x if math.isfinite(x) else 0.0
 
 
 def _connected(adjacency) -> bool:
@@ -367,7 +391,9 @@ class _Episode:
     def _command(self, i, action, base):
         amap = self.maps[i]
         if self.config.residual:
-            if not np.any(action):          # a zero residual: the law's command itself
+            # a zero residual: the law's command itself (Python's any: np.any costs more
+            # than the rest of the step's action handling; NaN is truthy, as in np.any)
+            if not any(action.tolist() if isinstance(action, np.ndarray) else action):
                 return base
             sim = self.sim
             row = np.where(sim._ctrl_present[i], sim.data.ctrl[sim._ctrl_rows[i]], 0.0)

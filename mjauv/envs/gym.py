@@ -33,7 +33,7 @@ class FormationEnv(gymnasium.Env):
         self.scenario, self.config = scenario, config
         self.learner = scenario.vehicles[learner_index(scenario, config.learner)].name
         index = [v.name for v in scenario.vehicles].index(self.learner)
-        self.fleet = Fleet(scenario, [index], config)
+        self.fleet = Fleet(scenario, [index], config, np.float32)
         self.layout = self.fleet.layouts[self.learner]
         self.action_names = self.fleet.action_maps[self.learner].names
         self.observation_space = spaces.Box(self.layout.low.astype(np.float32),
@@ -59,11 +59,11 @@ class FormationEnv(gymnasium.Env):
         self._seeded = True
         out = self.fleet.reset(episode_seed)
         info = dict(out.infos[self.learner], seed=episode_seed)
-        return out.observations[self.learner].astype(np.float32), info
+        return out.observations[self.learner], info
 
     def step(self, action):
         out = self.fleet.step({self.learner: action})
-        obs = out.observations[self.learner].astype(np.float32)
+        obs = out.observations[self.learner]
         return obs, out.rewards[self.learner], out.terminated, out.truncated, \
             out.infos[self.learner]
 

@@ -27,7 +27,8 @@ class FormationParallelEnv(ParallelEnv):
 
     def __init__(self, scenario, config):
         self.scenario, self.config = scenario, config
-        self.fleet = Fleet(scenario, agent_indices(scenario, config.agents), config)
+        self.fleet = Fleet(scenario, agent_indices(scenario, config.agents), config,
+                           np.float32)
         self.possible_agents = list(self.fleet.names)
         self.agents = []
         self.layouts = self.fleet.layouts
@@ -63,7 +64,7 @@ class FormationParallelEnv(ParallelEnv):
         out = self.fleet.reset(episode_seed)
         self.agents = list(self.possible_agents)
         infos = {a: dict(out.infos[a], seed=episode_seed) for a in self.agents}
-        return _float32(out.observations), infos
+        return out.observations, infos
 
     def step(self, actions):
         out = self.fleet.step(actions)
@@ -72,7 +73,7 @@ class FormationParallelEnv(ParallelEnv):
         truncations = {a: out.truncated for a in self.agents}
         if done:
             self.agents = []
-        return _float32(out.observations), out.rewards, terminations, truncations, out.infos
+        return out.observations, out.rewards, terminations, truncations, out.infos
 
     def render(self):
         return None
@@ -93,7 +94,3 @@ def make_parallel_env(scenario, agents=None, reward=None, **overrides) -> Format
         kw["reward"] = reward
     sc, config = load(scenario, "make_parallel_env", **kw)
     return FormationParallelEnv(sc, config)
-
-
-def _float32(observations: dict) -> dict:
-    return {a: v.astype(np.float32) for a, v in observations.items()}

@@ -89,7 +89,7 @@ def wrap(angle):
 class ObservationLayout:
     """The vector of one agent: ``size``, ``low``/``high`` bounds (inf where a quantity is
     unbounded), ``encode`` and ``fields`` (name -> slice; a node's fields are
-    ``"<node>/<field>"``).  Float64 here; the Gymnasium and PettingZoo envs hand it out as
+    ``"<node>/<field>"``).  Float64, or as the Gymnasium and PettingZoo envs hand it out
     float32 (rounding keeps it within the float32 bounds)."""
 
     def __init__(self, index: int, nodes: list, limits: np.ndarray, horizon: float):
@@ -125,16 +125,19 @@ class ObservationLayout:
         self._clipped = [(k, float(low[k]), float(high[k])) for k in actuators]
         self._messages = {}       # node -> (heard entry, its position, velocity, yaw floats)
 
-    def encode(self, obs, heard: dict) -> np.ndarray:
+    def encode(self, obs, heard: dict, dtype=np.float64) -> np.ndarray:
         """The vector of Observation ``obs`` and ``heard`` (node -> (send time, payload) of
-        the last state message delivered from it)."""
+        the last state message delivered from it), as ``dtype`` (rounded once from the
+        float64 values)."""
         # One list of Python floats in OWN_FIELDS / NODE_FIELDS order, made an array once:
         # this runs every step, and a numpy call costs more than a few floats.
         ground, a, ref = obs.velocity_ground, obs.actuators, obs.reference
         t = float(obs.t)
+        pi, two_pi = math.pi, _TWO_PI
         roll, pitch, heading = obs.rpy_ned.tolist()       # the Simulation's arrays
         v = [t, *obs.position.tolist(), float(obs.depth),
-             _wrap_float(roll), _wrap_float(pitch), _wrap_float(heading),
+             (roll + pi) % two_pi - pi, (pitch + pi) % two_pi - pi,   # _wrap_float inline
+             (heading + pi) % two_pi - pi,
              *obs.velocity_water.tolist(),
              *(_ZERO3 if ground is None else ground.tolist()), float(ground is not None),
              *obs.angular_velocity.tolist(), *obs.acceleration.tolist(),
@@ -160,16 +163,20 @@ class ObservationLayout:
                     *(_ZERO3 if velocity is None else _floats(velocity)),
                     0.0 if yaw is None else _wrap_float(float(yaw))])
             v += kept[1]
-            v += (max(t - last[0], 0.0), 1.0)        # age, mask
+            age = t - last[0]
+            v += (age if age > 0.0 else 0.0, 1.0)    # age, mask
         if not math.isfinite(sum(v)):     # a diverged run: no NaN to the learner
             out = np.nan_to_num(np.array(v), nan=0.0, posinf=0.0, neginf=0.0)
-            return np.minimum(np.maximum(out, self.low), self.high)   # the bounds
+            out = np.minimum(np.maximum(out, self.low), self.high)    # the bounds
+            return out.astype(dtype, copy=False)
         # Within the bounds by construction but for the actuators (integration may
         # overshoot their limits): angles wrapped into [-pi, pi), the time and ages
         # within the horizon, masks 0 or 1.
         for k, lo, hi in self._clipped:
-            v[k] = min(max(v[k], lo), hi)
-        return np.array(v)
+            x = v[k]
+            if not lo <= x <= hi:          # rare: a comparison costs less than min(max())
+                v[k] = min(max(x, lo), hi)
+        return np.fromiter(v, dtype, len(v))      # (np.array inspects every element)
 
     def split(self, vector) -> dict:
         """The vector as named arrays: the own fields, and ``messages`` (other nodes x
@@ -219,8 +226,13 @@ class ActionMap:
             w[list(_WRENCH_ROWS)] = _clipped(action, self.size) * self.wrench_limits
             return Command(wrench=w)
         # Python floats: three numbers a step, where numpy's calls cost more
-        a = [min(max(x, -1.0), 1.0) for x in          # NaN stays NaN, as np.clip
-             np.asarray(action, float).reshape(self.size).tolist()]
+        if (isinstance(action, np.ndarray) and action.shape == (3,)
+                and action.dtype.kind == "f"):
+            a = action.tolist()
+        else:
+            a = np.asarray(action, float).reshape(self.size).tolist()
+        a = [x if -1.0 <= x <= 1.0 else min(max(x, -1.0), 1.0)   # NaN stays, as np.clip
+             for x in a]
         lim = self._fin_limits
         return Command(rpm=(a[0] + 1.0) / 2.0 * lim[0], rudder=a[1] * lim[1],
                        stern_plane=a[2] * lim[3])
