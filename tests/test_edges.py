@@ -209,14 +209,20 @@ def test_output_places_are_checked_before_anything_runs(argv, flag, tmp_path, ca
 @pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGHUP, 129),
                                           (signal.SIGINT, 130)])
 def test_a_signal_is_one_line_its_exit_code_and_no_temporary_file(signum, code, tmp_path):
-    (tmp_path / "long.toml").write_text(SHORT.replace("duration = 2.0", "duration = 2000.0"))
+    # 20000 s of simulated time: 20 s of wall clock even at 1000x real time (the demo runs
+    # at ~330x on 2 cores), so the signal lands mid-run; 2000 s ran out within the 8 s.
+    (tmp_path / "long.toml").write_text(SHORT.replace("duration = 2.0", "duration = 2e4"))
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
     p = subprocess.Popen([sys.executable, "-m", "mjauv.cli", "run", "long.toml", "--out",
                           "x.rrd", "--summary", "s.json", "--quiet"], cwd=tmp_path, env=env,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(8)                           # imported and running
-    p.send_signal(signum)
-    out, err = p.communicate(timeout=60)
+    try:
+        time.sleep(8)                       # imported and running
+        assert p.poll() is None, p.communicate()
+        p.send_signal(signum)
+        out, err = p.communicate(timeout=60)
+    finally:
+        p.kill()
     assert p.returncode == code, err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert sorted(x.name for x in tmp_path.iterdir()) == ["long.toml"]
