@@ -1,4 +1,5 @@
-"""Builds the hydrodynamics engine plugin (mjauv/_plugin/hydro.c) against the mujoco wheel.
+"""Builds the hydrodynamics engine plugin (mjauv/_plugin/hydro.c, with the warning sink of
+warning_sink.c) against the mujoco wheel.
 
 The plugin is a C shared library that MuJoCo loads with mj_loadPluginLibrary; it is built
 as a setuptools extension only to reuse the compiler set-up.  It links to the libmujoco
@@ -16,7 +17,7 @@ setup(
     ext_modules=[
         Extension(
             "mjauv._hydro_plugin",
-            sources=["mjauv/_plugin/hydro.c"],
+            sources=["mjauv/_plugin/hydro.c", "mjauv/_plugin/warning_sink.c"],
             include_dirs=[os.path.join(_MUJOCO_DIR, "include")],
             library_dirs=[_MUJOCO_DIR],
             libraries=[f":libmujoco.so.{mujoco.__version__}"],

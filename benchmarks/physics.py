@@ -23,7 +23,7 @@ import warnings
 import mujoco
 
 import mjauv  # noqa: F401  (importing mjauv registers the mjauv.hydro plugin)
-from mjauv import vehicles
+from mjauv import _plugin, vehicles
 
 TIMESTEP = 0.005
 RPM = 1500.0
@@ -39,8 +39,9 @@ def fleet(n, hydrodynamics=True):
     parent.option.gravity = [0, 0, -9.81]
     xml = vehicles.vehicle_xml(hydrodynamics=hydrodynamics)
     # attach warns ("Attach conflict ... keeping parent value") about the child's options:
-    # mute MuJoCo's C warnings (which would also go to ./MUJOCO_LOG.TXT) and Python's.
-    mujoco.set_mju_user_warning(lambda msg: None)
+    # mute MuJoCo's C warnings (which would also go to ./MUJOCO_LOG.TXT: mjauv's C sink
+    # keeps them, no Python runs inside MuJoCo) and Python's.
+    mujoco.set_mju_user_warning(_plugin.WARNING_SINK)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -53,6 +54,7 @@ def fleet(n, hydrodynamics=True):
             m = parent.compile()
     finally:
         mujoco.set_mju_user_warning(None)
+        _plugin.take_warnings()
     # Gravity stays on in both: the hydro hulls cruise at 1500 rpm (buoyancy, lift and fins
     # as in service), the bare ones fall freely; with no floor and 3 m spacing neither
     # model has contacts, so the rigid-body work per step is the same.

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from mjauv import controllers, hydro, metrics, paths, vehicles, world
+from mjauv import _plugin, controllers, hydro, metrics, paths, vehicles, world
 from mjauv.allocation import ThrustAllocator
 from mjauv.channel import AcousticChannel
 from mjauv.currents import make_current
@@ -380,14 +380,15 @@ class Simulation:
         self._log["disturbance"][self._k - 1] = xfrc
 
     def _physics(self, nstep):
-        """``nstep`` physics steps in MuJoCo's C loop; its warnings become events.
+        """``nstep`` physics steps in MuJoCo's C loop; its warnings become events (and no
+        MUJOCO_LOG.TXT).
 
         The sensors are read once per control period, after ``mj_forward``, so the steps
         skip them (mjDSBL_SENSOR; the accelerometer alone makes every step run
         mj_rnePostConstraint): about 5 % of a 5-hull step."""
         m = self.model
         previous = mujoco.get_mju_user_warning()
-        mujoco.set_mju_user_warning(self._warning)
+        mujoco.set_mju_user_warning(_plugin.WARNING_SINK)   # C: no Python inside mj_step
         flags = m.opt.disableflags
         m.opt.disableflags = flags | _NO_SENSORS
         try:
@@ -395,6 +396,9 @@ class Simulation:
         finally:
             m.opt.disableflags = flags
             mujoco.set_mju_user_warning(previous)
+        if _plugin.warnings_pending():
+            for message in _plugin.take_warnings():
+                self.events.append((self.time, f"MuJoCo warning: {message}"))
 
     def _nonfinite(self) -> np.ndarray:
         """Per vehicle: is any of its position or velocity NaN or infinite?"""
@@ -424,10 +428,6 @@ class Simulation:
         self.diverged = (when, str(culprit), ", ".join(names[bad]))
         self.events.append((when, f"simulation diverged (NaN): {culprit} "
                                   f"(non-finite: {', '.join(names[bad])})"))
-
-    def _warning(self, message):
-        """MuJoCo warnings during a run become events (and no MUJOCO_LOG.TXT)."""
-        self.events.append((self.time, f"MuJoCo warning: {message.strip()}"))
 
     def _current_rate(self, t, pos, h=0.1):
         """Rate of change of the current seen by each moving hull (m/s^2): the field's own

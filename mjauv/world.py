@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from mjauv import frames, hydro, vehicles
+from mjauv import _plugin, frames, hydro, vehicles
 from mjauv.errors import MjauvError
 from mjauv.hull import INTEGRATORS
 
@@ -81,7 +81,7 @@ def build(scenario, visual: bool = False) -> World:
         spec.worldbody.add_geom(name="seabed", type=mujoco.mjtGeom.mjGEOM_PLANE,
                                 size=[0, 0, 1], pos=[0, 0, -seabed], rgba=[0.5, 0.45, 0.35, 1])
     previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(lambda msg: None)   # attach reports option conflicts
+    mujoco.set_mju_user_warning(_plugin.WARNING_SINK)   # C: no Python inside MuJoCo
     caught = warnings.catch_warnings()
     caught.__enter__()
     warnings.simplefilter("ignore", UserWarning)
@@ -95,6 +95,7 @@ def build(scenario, visual: bool = False) -> World:
             child.meshdir = str(meshdir)
             for mesh in child.meshes:
                 mesh.file = str(meshdir / mesh.file)
+            _adopt_options(child, spec)
             if not visual:
                 for g in [g for g in child.geoms if g.classname.name == "visual"]:
                     child.delete(g)
@@ -115,10 +116,24 @@ def build(scenario, visual: bool = False) -> World:
     finally:
         mujoco.set_mju_user_warning(previous)
         caught.__exit__(None, None, None)
+        build_warnings = _plugin.take_warnings()
+    for message in build_warnings:          # none for the bundled vehicles (tested)
+        warnings.warn(f"MuJoCo: {message}", RuntimeWarning, stacklevel=2)
     data = mujoco.MjData(model)
     world = _index(model, data, scenario)
     _initial_state(world, scenario)
     return world
+
+
+def _adopt_options(child, spec) -> None:
+    """Give the vehicle's spec the world's physics options.  A vehicle file carries its own
+    <option> (it loads alone); attaching it keeps the world's values anyway, but warns
+    of each difference."""
+    for name in _OPTIONS:
+        setattr(child.option, name, getattr(spec.option, name))
+
+
+_OPTIONS = [name for name in dir(mujoco.MjSpec().option) if not name.startswith("_")]
 
 
 def _quat_zyx(yaw, pitch, roll):

@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from mjauv import world
 from mjauv.scenario import load_scenario, read_toml, scenario_from_dict
 from mjauv.simulation import COMMANDS, Simulation
 
@@ -29,6 +30,16 @@ UNSTABLE = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
 
 def test_there_are_scenarios():
     assert SCENARIOS
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=[p.name for p in SCENARIOS])
+def test_scenario_compiles_without_a_mujoco_warning(path, recwarn):
+    """The vehicles take the world's options, so attaching them warns of no conflict (any
+    warning of MuJoCo's while it compiles comes back as a Python warning)."""
+    scenario = load_scenario(path)
+    for visual in (False, True):
+        world.build(scenario, visual=visual)
+    assert not [str(w.message) for w in recwarn if str(w.message).startswith("MuJoCo:")]
 
 
 @pytest.mark.slow

@@ -463,6 +463,67 @@ def test_divergence_is_reported(tmp_path, monkeypatch):
     assert r.summary["diverged"]["vehicles"] == "bad"
 
 
+_INTERRUPTED_INSIDE_MUJOCO = """
+import sys
+import mujoco
+sys.path.insert(0, sys.argv[1])
+from test_simulation import _diverging_scenario
+from mjauv.simulation import Simulation
+
+
+def interrupt(frame, event, arg):
+    if event == "call":     # Python code starts: where a pending Ctrl-C is raised
+        raise KeyboardInterrupt
+
+
+def inside(function):       # while MuJoCo's C code runs, any Python raises
+    def wrapped(*args, **kwargs):
+        sys.setprofile(interrupt)
+        try:
+            return function(*args, **kwargs)
+        finally:
+            sys.setprofile(None)
+    return wrapped
+
+
+mujoco.mj_step = inside(mujoco.mj_step)
+mujoco.MjSpec.attach = inside(mujoco.MjSpec.attach)
+r = Simulation(_diverging_scenario()).run()
+print(r.diverged is not None, sum("MuJoCo warning" in e["event"] for e in r.summary["events"]))
+"""
+
+
+def test_no_python_runs_inside_mujoco(tmp_path):
+    """MuJoCo's warnings (attach's, mj_step's) go to a C handler, not a Python one: an
+    exception raised in Python that MuJoCo's C code called, the KeyboardInterrupt of a
+    Ctrl-C that came during the step say, cannot unwind through C and aborts the process
+    ("libc++abi: terminating", SIGABRT).  Here any Python started inside MuJoCo raises."""
+    import pathlib
+    import subprocess
+    import sys
+    p = subprocess.run([sys.executable, "-c", _INTERRUPTED_INSIDE_MUJOCO,
+                        str(pathlib.Path(__file__).parent)], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr[-2000:]
+    diverged, warned = p.stdout.split()
+    assert diverged == "True" and int(warned) >= 1       # the warnings still became events
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+def test_the_warning_sink_keeps_32_messages_and_counts_the_rest():
+    from mjauv import _plugin
+    _plugin.take_warnings()
+    sink = _plugin.WARNING_SINK
+    for i in range(40):
+        sink(f"warning {i} ".encode() + b"x" * 600)        # cut to 511 characters
+    assert _plugin.warnings_pending() == 32
+    messages = _plugin.take_warnings()
+    assert len(messages) == 33 and messages[-1] == "8 more MuJoCo warnings"
+    assert messages[0].startswith("warning 0 ") and len(messages[0]) == 511
+    assert messages[31].startswith("warning 31 ")
+    assert _plugin.warnings_pending() == 0 and _plugin.take_warnings() == []
+
+
 def test_the_package_level_api():
     """The issue's Python API: mjauv.run(scenario) -> Result, and mjauv.Simulation."""
     import pathlib

@@ -1,10 +1,14 @@
-"""Loads the compiled hydrodynamics plugin into MuJoCo's plugin registry (once)."""
+"""Loads the compiled hydrodynamics plugin into MuJoCo's plugin registry (once), and gives
+the C warning sink compiled into the same library (warning_sink.c)."""
+import ctypes
 import glob
 import os
 
 import mujoco
 
 _loaded = False
+_library = None         # the library through ctypes, for the warning sink
+WARNING_SINK = None     # the C function to install with mujoco.set_mju_user_warning
 
 
 def library_path() -> str:
@@ -24,3 +28,30 @@ def load() -> None:
     if not _loaded:
         mujoco.mj_loadPluginLibrary(library_path())
         _loaded = True
+        _load_sink()
+
+
+def _load_sink() -> None:
+    global _library, WARNING_SINK
+    _library = ctypes.CDLL(library_path())   # the library MuJoCo loaded: the same statics
+    _library.mjauv_warning.restype = ctypes.c_char_p
+    _library.mjauv_warning.argtypes = [ctypes.c_int]
+    WARNING_SINK = ctypes.cast(_library.mjauv_warning_sink,
+                               ctypes.CFUNCTYPE(None, ctypes.c_char_p))
+
+
+def warnings_pending() -> int:
+    """How many MuJoCo warnings the sink holds (in this thread)."""
+    return _library.mjauv_warnings_pending()
+
+
+def take_warnings() -> list[str]:
+    """The MuJoCo warnings the sink holds (in this thread), oldest first; empties it."""
+    lib = _library
+    messages = [lib.mjauv_warning(i).decode(errors="replace").strip()
+                for i in range(lib.mjauv_warnings_pending())]
+    lost = lib.mjauv_warnings_lost()
+    if lost:
+        messages.append(f"{lost} more MuJoCo warnings")
+    lib.mjauv_warnings_clear()
+    return messages
