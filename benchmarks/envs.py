@@ -11,9 +11,16 @@ other, to the end of the episode:
 
 * ``run``: ``Simulation(scenario)``, what ``mjauv run`` does period by period;
 * ``gym``: ``make_gym_env(scenario)`` stepped with a zero action (the learner's propeller
-  at half speed, its fins neutral: its own physics, not its law's);
-* ``residual``: the same with ``residual=True`` (a zero residual: the law's own run, so
-  physics, sensors, channel and laws are those of the run to the bit).
+  at half speed, its fins neutral), against a run whose learner is given the command
+  that action maps to (its law still runs, as in the env: its state and broadcasts);
+* ``residual``: the same with ``residual=True`` (a zero residual: the law's own run),
+  against the plain run.
+
+Each pair steps the same trajectory: physics, sensors, channel and laws are those of the
+run to the bit (``same_trajectory``: the final states compared), so the difference is
+the interface's.  (Against the plain run, the gym env's learner would fall behind its
+slot on half the thrust, and its law work on a different state: that run costs 2 % more
+by itself.  The run's driven learner pays one more Python call a period, some 0.3 us.)
 
 The builds and ``reset()`` are excluded.  ``overhead`` is the interface's extra wall time
 over the run's: for each pair of chunks timed back to back, ``wall(env) / wall(run) - 1``,
@@ -64,7 +71,12 @@ def paired_episode(sc, path, duration, residual, chunk):
     else:
         env = make_gym_env(path, residual=residual, duration=duration)
         env.reset(seed=sc.simulation.seed)
+        other = env.simulation
         zero = np.zeros(env.action_space.shape, np.float32)
+        if not residual:          # the run's learner gets what the zero action maps to
+            i = env.fleet.learners[0]
+            command = env.fleet.action_maps[env.learner].command(zero)
+            sim.controllers[i] = _Driven(sim.controllers[i], command)
 
         def step():
             _, _, term, trunc, _ = env.step(zero)
@@ -88,10 +100,27 @@ def paired_episode(sc, path, duration, residual, chunk):
             steps, wall_run, wall_other = steps + j, wall_run + t1 - t0, wall_other + t2 - t1
             if j == k == chunk:
                 ratios.append((t2 - t1) / (t1 - t0))
-        return steps, wall_run, wall_other, ratios
+        same = bool(np.array_equal(sim.data.qpos, other.data.qpos)
+                    and np.array_equal(sim.data.qvel, other.data.qvel))
+        return steps, wall_run, wall_other, ratios, same
     finally:
         if env is not None:
             env.close()
+
+
+class _Driven:
+    """A law whose command is replaced by a fixed one: it still runs every period (its
+    state, and the broadcasts it makes) and answers for the law in all else."""
+
+    def __init__(self, law, command):
+        self._law, self._command = law, command
+
+    def __call__(self, obs, inbox):
+        self._law(obs, inbox)
+        return self._command
+
+    def __getattr__(self, name):
+        return getattr(self._law, name)
 
 
 def time_single(path, duration, seed, repeat):
@@ -157,12 +186,15 @@ def main():
     ratios = {k: [] for k in cases}
     rate = {k: 0.0 for k in ("run", *cases)}
     steps = {}
+    same = {k: True for k in cases}
     paired_episode(sc, path, duration, True, chunk)     # warm-up: imports, first builds
     for _ in range(repeat):
         for kind, residual in cases.items():
-            n, wall_run, wall_other, r = paired_episode(sc, path, duration, residual, chunk)
+            n, wall_run, wall_other, r, s = paired_episode(sc, path, duration, residual,
+                                                           chunk)
             steps[kind] = n
             ratios[kind] += r
+            same[kind] = same[kind] and s
             rate["run"] = max(rate["run"], n / wall_run)
             rate[kind] = max(rate[kind], n / wall_other)
     overhead = {k: float(np.median(ratios[k])) - 1.0 for k in ("gym", "residual")}
@@ -177,6 +209,7 @@ def main():
     out = {"scenario": sc.name, "duration": duration, "repeat": repeat, "chunk": chunk,
            "pairs": len(ratios["gym"]), "steps": steps["gym"], "steps_per_s": rate,
            "overhead": overhead, "overhead_quartiles": quartiles, "control": control,
+           "same_trajectory": same,
            "vector": {"single_env_steps_per_s": single, "async_1_steps_per_s": async1,
                       "async_2_steps_per_s": async2, "speedup_2_workers": async2 / single,
                       "cpus": os.cpu_count()},
@@ -193,7 +226,8 @@ def main():
         lo, hi = quartiles[k]
         print(f"{label:>24} {rate[k]:9.0f} {overhead[k]:9.3f} {lo:7.3f} {hi:7.3f}")
     print(f"(overhead: median over the pairs of env / run - 1; control, run against run: "
-          f"{control:.3f})")
+          f"{control:.3f}; the same trajectory in each pair: "
+          f"{'yes' if all(same.values()) else 'NO: ' + str(same)})")
     v = out["vector"]
     print(f"AsyncVectorEnv: 2 workers {v['async_2_steps_per_s']:.0f} steps/s, 1 worker "
           f"{v['async_1_steps_per_s']:.0f}, one env in-process {single:.0f}: speed-up "
