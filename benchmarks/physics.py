@@ -40,9 +40,8 @@ def fleet(n, hydrodynamics=True):
     xml = vehicles.vehicle_xml(hydrodynamics=hydrodynamics)
     # attach warns ("Attach conflict ... keeping parent value") about the child's options:
     # mute MuJoCo's C warnings (which would also go to ./MUJOCO_LOG.TXT: mjauv's C sink
-    # keeps them, no Python runs inside MuJoCo) and Python's.
-    mujoco.set_mju_user_warning(_plugin.WARNING_SINK)
-    try:
+    # keeps them, and they are dropped) and Python's.
+    with _plugin.caught_warnings():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             for i in range(n):
@@ -52,9 +51,6 @@ def fleet(n, hydrodynamics=True):
                 parent.attach(child, frame=frame, prefix=f"auv{i}/")
             parent.dedup_assets()  # one copy of each hull mesh, not n: compiles in ms
             m = parent.compile()
-    finally:
-        mujoco.set_mju_user_warning(None)
-        _plugin.take_warnings()
     # Gravity stays on in both: the hydro hulls cruise at 1500 rpm (buoyancy, lift and fins
     # as in service), the bare ones fall freely; with no floor and 3 m spacing neither
     # model has contacts, so the rigid-body work per step is the same.

@@ -80,43 +80,37 @@ def build(scenario, visual: bool = False) -> World:
     if seabed is not None:
         spec.worldbody.add_geom(name="seabed", type=mujoco.mjtGeom.mjGEOM_PLANE,
                                 size=[0, 0, 1], pos=[0, 0, -seabed], rgba=[0.5, 0.45, 0.35, 1])
-    previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(_plugin.WARNING_SINK)   # C: no Python inside MuJoCo
-    caught = warnings.catch_warnings()
-    caught.__enter__()
-    warnings.simplefilter("ignore", UserWarning)
-    try:
-        for v in scenario.vehicles:
-            child = mujoco.MjSpec.from_string(vehicles.vehicle_xml(
-                v.model, v.coefficients, v.fin_model, overrides=_vehicle_overrides(v),
-                mass_scale=v.mass_scale, prop_model=v.prop_model))
-            # each class its own meshes: absolute files, so that attach keeps them apart
-            meshdir = vehicles.vehicle_dir(vehicles.parse_variant(v.model)[0]) / "meshes"
-            child.meshdir = str(meshdir)
-            for mesh in child.meshes:
-                mesh.file = str(meshdir / mesh.file)
-            _adopt_options(child, spec)
-            if not visual:
-                for g in [g for g in child.geoms if g.classname.name == "visual"]:
-                    child.delete(g)
-                for mesh in list(child.meshes):      # nothing else uses them
-                    child.delete(mesh)
-            R = frames.quat_to_mat(_quat_zyx(v.yaw, v.pitch, v.roll))
-            frame = spec.worldbody.add_frame(pos=list(v.position),
-                                             quat=list(frames.mat_to_quat(R)))
-            spec.attach(child, frame=frame, prefix=f"{v.name}/")
-        spec.dedup_assets()
-        model = spec.compile()
-    except ValueError as e:
-        # the file is named by the caller (mjauv's command line adds it); the keys that
-        # shape the model are each vehicle's mass_scale and coefficient overrides
-        raise MjauvError(f"vehicles: MuJoCo does not compile the model "
-                         f"({str(e).splitlines()[0]}); check the vehicles' mass_scale, "
-                         "coefficients.overrides and scale") from None
-    finally:
-        mujoco.set_mju_user_warning(previous)
-        caught.__exit__(None, None, None)
-        build_warnings = _plugin.take_warnings()
+    # C: no Python inside MuJoCo; Python's own warnings of attach muted
+    with _plugin.caught_warnings() as build_warnings, warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        try:
+            for v in scenario.vehicles:
+                child = mujoco.MjSpec.from_string(vehicles.vehicle_xml(
+                    v.model, v.coefficients, v.fin_model, overrides=_vehicle_overrides(v),
+                    mass_scale=v.mass_scale, prop_model=v.prop_model))
+                # each class its own meshes: absolute files, so that attach keeps them apart
+                meshdir = vehicles.vehicle_dir(vehicles.parse_variant(v.model)[0]) / "meshes"
+                child.meshdir = str(meshdir)
+                for mesh in child.meshes:
+                    mesh.file = str(meshdir / mesh.file)
+                _adopt_options(child, spec)
+                if not visual:
+                    for g in [g for g in child.geoms if g.classname.name == "visual"]:
+                        child.delete(g)
+                    for mesh in list(child.meshes):      # nothing else uses them
+                        child.delete(mesh)
+                R = frames.quat_to_mat(_quat_zyx(v.yaw, v.pitch, v.roll))
+                frame = spec.worldbody.add_frame(pos=list(v.position),
+                                                 quat=list(frames.mat_to_quat(R)))
+                spec.attach(child, frame=frame, prefix=f"{v.name}/")
+            spec.dedup_assets()
+            model = spec.compile()
+        except ValueError as e:
+            # the file is named by the caller (mjauv's command line adds it); the keys that
+            # shape the model are each vehicle's mass_scale and coefficient overrides
+            raise MjauvError(f"vehicles: MuJoCo does not compile the model "
+                             f"({str(e).splitlines()[0]}); check the vehicles' mass_scale, "
+                             "coefficients.overrides and scale") from None
     for message in build_warnings:          # none for the bundled vehicles (tested)
         warnings.warn(f"MuJoCo: {message}", RuntimeWarning, stacklevel=2)
     data = mujoco.MjData(model)

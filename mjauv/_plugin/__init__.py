@@ -3,6 +3,7 @@ the C warning sink compiled into the same library (warning_sink.c)."""
 import ctypes
 import glob
 import os
+from contextlib import contextmanager
 
 import mujoco
 
@@ -55,3 +56,17 @@ def take_warnings() -> list[str]:
         messages.append(f"{lost} more MuJoCo warnings")
     lib.mjauv_warnings_clear()
     return messages
+
+
+@contextmanager
+def caught_warnings():
+    """MuJoCo's warnings go to the sink inside the block (the handler before it is put
+    back after); yields the list that holds them once the block is over."""
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(WARNING_SINK)
+    taken = []
+    try:
+        yield taken
+    finally:
+        mujoco.set_mju_user_warning(previous)
+        taken += take_warnings()
